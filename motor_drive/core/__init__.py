@@ -1,0 +1,1 @@
+"""ROS-free core of motor_drive: models, transforms, EKF, control, scenarios."""

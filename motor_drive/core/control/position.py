@@ -1,0 +1,122 @@
+"""
+Sensorless position control of the linear motor with explicit force control, Persson §6.5.2.
+
+Cascade: LQ position loop -> i_q reference (saturated) -> PI d/q current loops with the
+decoupling feed-forward of (6.35), Park transform through the estimated angle.
+"""
+
+import dataclasses
+
+from motor_drive.core.config import check_fields, spec
+from motor_drive.core.control.lq import lq_gains, position_plant
+from motor_drive.core.control.pi import PiController
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.inverter import limit_voltage
+from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.transforms import inverse_park, park
+
+__all__ = ['ControllerConfig', 'ControlOutput', 'PositionController']
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerConfig:
+    """
+    Position and current control design.
+
+    Q1/Q2 are the LQ weights on [v_p, x_p] and i_q_ref; the defaults reproduce Persson's
+    K_q = [11, 492], K_r = 492 (6.47) (weights not printed in the thesis; digest §3.4).
+    The current PIs are placed by pole-zero cancellation, K_P = L w_c and K_I = R w_c, which
+    gives a first-order current loop of bandwidth w_c (gains not printed; Persson §6.5).
+    """
+
+    Q1: tuple[float, ...] = dataclasses.field(default=(62.1, 2.42e5), metadata=spec(
+        '', ge=0.0, le=1e12, length=2, source='digest §3.4 (reproduces (6.47))'))
+    Q2: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=1e12))
+    i_max: float = dataclasses.field(default=4.0, metadata=spec(
+        'A', gt=0.0, le=100.0, source='Persson §6.7 (3.5 A in simulation §6.6)'))
+    current_bandwidth: float = dataclasses.field(default=3000.0, metadata=spec(
+        'rad/s', gt=0.0, le=1e5, doc='closed-loop bandwidth of the current PIs'))
+    e_freeze: float = dataclasses.field(default=8.0, metadata=spec(
+        'A', gt=0.0, le=100.0, source='Persson (3.28)', doc='integrate only if |e| <= this'))
+    hold_current: float = dataclasses.field(default=1.5, metadata=spec(
+        'A', ge=0.0, le=100.0, source='Persson (6.46)', doc='d-axis locking current'))
+    hold_window: float = dataclasses.field(default=2e-3, metadata=spec(
+        'm', ge=0.0, le=1.0, doc='|r - x| below which the locking rule (6.46) is active'))
+    feedback: str = dataclasses.field(default='estimate', metadata=spec(
+        choices=('estimate', 'encoder'), doc='sensorless (EKF) or sensored (L-S1)'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if self.hold_current > self.i_max:
+            raise ConfigError(f'hold_current = {self.hold_current} A must be <= i_max = '
+                              f'{self.i_max} A')
+
+
+@dataclasses.dataclass(frozen=True)
+class ControlOutput:
+    """Voltage command and the dq quantities behind it."""
+
+    u_ab: tuple
+    i_d: float
+    i_q: float
+    i_d_ref: float
+    i_q_ref: float
+    u_d: float
+    u_q: float
+
+
+class PositionController:
+    """
+    LQ position + PI current control, Persson (6.41)-(6.47), one ``step`` per sample.
+
+    Parameters
+    ----------
+    model : LinearPmsmParams
+        The controller's model of the motor (may differ from the plant: Table 6.2 sweeps).
+    cfg : ControllerConfig
+    T_s : float
+        Sampling period the controller assumes (s).
+    u_max : float
+        Largest |u_alpha_beta| the inverter can apply (V).
+
+    """
+
+    def __init__(self, model: LinearPmsmParams, cfg: ControllerConfig, T_s: float,
+                 u_max: float) -> None:
+        self.model = model
+        self.cfg = cfg
+        self.u_max = u_max
+        A, B, M = position_plant(model.K_m, model.K_f, model.m)
+        K_q, self.K_r = lq_gains(A, B, M, [[cfg.Q1[0], 0.0], [0.0, cfg.Q1[1]]], [[cfg.Q2]])
+        self.K_q = (float(K_q[0]), float(K_q[1]))
+        w = cfg.current_bandwidth
+        self.pi_d = PiController(model.L * w, model.R * w, T_s, cfg.e_freeze)
+        self.pi_q = PiController(model.L * w, model.R * w, T_s, cfg.e_freeze)
+        self._saturated = False
+
+    def reset(self) -> None:
+        """Clear the integrators (after a fault or before enabling)."""
+        self.pi_d.reset()
+        self.pi_q.reset()
+        self._saturated = False
+
+    def step(self, i_ab: tuple, theta_e: float, v_p: float, x_p: float,
+             x_ref: float) -> ControlOutput:
+        """Return the voltage command for measured currents and the (estimated) state."""
+        mp, cfg = self.model, self.cfg
+        i_d, i_q = park(i_ab[0], i_ab[1], theta_e)
+        # Persson (6.47): i_q_ref = -K_q [v, x] + K_r r, saturated at the current limit
+        i_q_ref = -self.K_q[0] * v_p - self.K_q[1] * x_p + self.K_r * x_ref
+        i_q_ref = min(max(i_q_ref, -cfg.i_max), cfg.i_max)
+        # Persson (6.46), with |i_q| (erratum): lock the glider near the target
+        i_d_ref = 0.0
+        if abs(x_ref - x_p) < cfg.hold_window:
+            i_d_ref = max(0.0, cfg.hold_current - abs(i_q))
+        w_L = mp.L * mp.p * v_p
+        # Persson (6.41): u_d = F_d(i_d_ref - i_d) - L p v i_q
+        u_d = self.pi_d.output(i_d_ref - i_d, self._saturated) - w_L * i_q
+        # Persson (6.42) without its spurious minus (erratum): + L p v i_d + K_m v
+        u_q = self.pi_q.output(i_q_ref - i_q, self._saturated) + w_L * i_d + mp.K_m * v_p
+        u_a, u_b = inverse_park(u_d, u_q, theta_e)
+        u_a, u_b, self._saturated = limit_voltage(u_a, u_b, self.u_max)
+        return ControlOutput((u_a, u_b), i_d, i_q, i_d_ref, i_q_ref, u_d, u_q)

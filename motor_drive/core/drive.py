@@ -1,0 +1,140 @@
+"""
+The estimator and controller blocks of one sample, shared by the ROS nodes and the
+in-process runner (so both give the same trajectory for the same scenario and seed).
+
+Order per sample k (DESIGN.md §4): measurement k -> EKF update, publish estimate k, EKF
+predict with the voltage held over [k, k+1] -> controller command k -> inverter applies it
+over [k+1, k+2].
+"""
+
+import dataclasses
+import math
+
+from motor_drive.core.control.position import ControllerConfig, PositionController
+from motor_drive.core.ekf import EkfConfig, make_ekf
+from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.lock_monitor import LockMonitor, LockMonitorConfig
+from motor_drive.core.plant import MeasurementSample
+
+__all__ = ['EstimateSample', 'CommandSample', 'DriveEstimator', 'DriveController']
+
+STATUS_UNINITIALISED, STATUS_TRACKING, STATUS_LOST = 0, 1, 2
+
+
+@dataclasses.dataclass(frozen=True)
+class EstimateSample:
+    """EKF posterior of sample k (see msg EstimatorState)."""
+
+    k: int
+    x: tuple
+    P: tuple            # row-major 5x5
+    theta_e: float
+    innovation: tuple
+    nis: float
+    observable: bool
+    status: int
+    fault: str
+
+
+@dataclasses.dataclass(frozen=True)
+class CommandSample:
+    """Controller output of sample k (see msgs VoltageCommand and DqCurrents)."""
+
+    k: int
+    u_ab: tuple
+    enabled: bool
+    fault: str
+    theta_e: float = 0.0
+    i_d: float = 0.0
+    i_q: float = 0.0
+    i_d_ref: float = 0.0
+    i_q_ref: float = 0.0
+    u_d: float = 0.0
+    u_q: float = 0.0
+    position_ref: float = 0.0
+
+
+class DriveEstimator:
+    """EKF + lock monitor; ``step(measurement)`` returns the posterior of that sample."""
+
+    def __init__(self, model: LinearPmsmParams, ekf: EkfConfig, monitor: LockMonitorConfig,
+                 T_s: float, x0: float, x0_std: float = 0.0) -> None:
+        self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
+        self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
+
+    def reset(self, position: float, position_std: float = 0.0) -> None:
+        """Re-initialise at a known position (m), Persson §4.9."""
+        self.ekf.reset(position, position_std)
+        self.monitor.reset()
+
+    def step(self, meas: MeasurementSample) -> EstimateSample:
+        """Update with the measured currents, check the lock, predict to k+1."""
+        est = self.update(meas)
+        self.predict(meas)
+        return est
+
+    def predict(self, meas: MeasurementSample) -> None:
+        """Time update to k+1 with the voltage the inverter holds over [k, k+1]."""
+        self.ekf.predict(meas.u_ab)
+
+    def update(self, meas: MeasurementSample) -> EstimateSample:
+        """Measurement update of sample k and lock check; return the posterior."""
+        self.ekf.update(meas.i_ab)
+        x = self.ekf.x_list()
+        fault = self.monitor.check(self.ekf.innovation, x[2], x[3])
+        est = EstimateSample(
+            k=meas.k, x=tuple(x), P=self.ekf.P_flat(),
+            theta_e=self.ekf.theta_e, innovation=self.ekf.innovation, nis=self.ekf.nis,
+            observable=self.monitor.observable(x[2]),
+            status=STATUS_LOST if fault else STATUS_TRACKING, fault=fault)
+        return est
+
+
+class DriveController:
+    """
+    Position controller with explicit fault latching: a fault disables the output.
+
+    ``step(meas, est, x_ref)`` returns the command for sample k. With encoder feedback
+    (sensored runs, L-S1) ``est`` may be None.
+    """
+
+    def __init__(self, model: LinearPmsmParams, cfg: ControllerConfig, T_s: float,
+                 u_max: float) -> None:
+        self.model = model
+        self.cfg = cfg
+        self.core = PositionController(model, cfg, T_s, u_max)
+        self.fault = ''
+
+    def trip(self, reason: str) -> None:
+        """Latch a fault: output disabled until ``clear``."""
+        if not self.fault:
+            self.fault = reason
+        self.core.reset()
+
+    def clear(self) -> None:
+        """Clear a latched fault (operator action)."""
+        self.fault = ''
+        self.core.reset()
+
+    def disabled(self, k: int, x_ref: float = 0.0) -> CommandSample:
+        """Return the safe command of sample k."""
+        return CommandSample(k=k, u_ab=(0.0, 0.0), enabled=False, fault=self.fault,
+                             position_ref=x_ref)
+
+    def step(self, meas: MeasurementSample, est, x_ref: float) -> CommandSample:
+        """Return the voltage command of sample k."""
+        if self.cfg.feedback == 'encoder':
+            x_p, v_p = meas.encoder_position, meas.encoder_velocity
+            theta = self.model.p * x_p
+        else:
+            if est.status != STATUS_TRACKING:
+                self.trip(f'estimator: {est.fault or "not tracking"}')
+            x_p, v_p, theta = est.x[3], est.x[2], est.theta_e
+        if not math.isfinite(x_ref):
+            self.trip(f'position reference is not finite ({x_ref})')
+        if self.fault:
+            return self.disabled(meas.k, x_ref)
+        out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref)
+        return CommandSample(k=meas.k, u_ab=out.u_ab, enabled=True, fault='', theta_e=theta,
+                             i_d=out.i_d, i_q=out.i_q, i_d_ref=out.i_d_ref,
+                             i_q_ref=out.i_q_ref, u_d=out.u_d, u_q=out.u_q, position_ref=x_ref)

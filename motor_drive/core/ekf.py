@@ -1,0 +1,230 @@
+"""
+Stator-frame Extended Kalman filter with load-force state, Persson §4.6, (6.9), (6.21).
+
+State x = [i_alpha, i_beta, v_p, x_p, F_L]; measurement y = [i_alpha, i_beta]; input u =
+the voltage applied over the coming sample. Discretisation is Persson's (4.18): explicit
+Euler prediction x+ = x + T_s (g(x) + B u) and A_k = I + T_s grad g. Persson's R1 (process)
+and R2 (measurement) are filterpy's Q and R.
+
+Two implementations give the same numbers (test_ekf.py checks it over a whole run):
+``FilterpyEkf`` on filterpy's ExtendedKalmanFilter (the reference) and ``FastEkf``,
+unrolled in plain Python floats for the in-process simulator, about 4x faster.
+"""
+
+import dataclasses
+import math
+
+from filterpy.kalman import ExtendedKalmanFilter
+import numpy as np
+
+from motor_drive.core.config import check_fields, spec
+from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.transforms import wrap_angle
+
+__all__ = ['EkfConfig', 'process_noise', 'initial_covariance', 'jacobian', 'predict_state',
+           'FilterpyEkf', 'FastEkf', 'make_ekf']
+
+# Persson (6.24) optimised covariances over (i_alpha, i_beta, v_p, x_p, F_L) and (6.23) R2;
+# (6.24)'s printed "102" is read as 10^2 (digest §4.6).
+PERSSON_R1 = (10.0, 10.0, 1e-7, 1e-6, 10.0)
+PERSSON_R2 = (100.0, 100.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class EkfConfig:
+    """
+    EKF design: covariances, their convention (digest §4.6) and the implementation.
+
+    Conventions: 'L' (literal, default) Q = diag(T_s^2 R1[0:4], R1[4]) with the load in N;
+    'D' Q = R1 on Persson's augmented state whose load is T_s F_L; 'A' Q = T_s^2 R1 on all.
+    """
+
+    R1: tuple[float, ...] = dataclasses.field(default=PERSSON_R1, metadata=spec(
+        'mixed', gt=0.0, length=5, source='Persson (6.24)', doc='process covariance diagonal'))
+    R2: tuple[float, ...] = dataclasses.field(default=PERSSON_R2, metadata=spec(
+        'A^2', gt=0.0, length=2, source='Persson (6.24)', doc='measurement covariance'))
+    convention: str = dataclasses.field(default='L', metadata=spec(
+        choices=('L', 'D', 'A'), source='digest §4.6', doc='how R1 enters Q'))
+    implementation: str = dataclasses.field(default='fast', metadata=spec(
+        choices=('fast', 'filterpy'), doc='FastEkf or FilterpyEkf (same numbers)'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+def process_noise(cfg: EkfConfig, T_s: float) -> list:
+    """Return the diagonal of the discrete process noise Q for the chosen convention."""
+    r = cfg.R1
+    if cfg.convention == 'L':
+        return [T_s ** 2 * v for v in r[:4]] + [r[4]]
+    if cfg.convention == 'D':
+        # Persson's load state is T_s F_L (phi in (6.21) has no T_s): var(F_L) = R1[4]/T_s^2.
+        return list(r[:4]) + [r[4] / T_s ** 2]
+    return [T_s ** 2 * v for v in r]
+
+
+def initial_covariance(cfg: EkfConfig, T_s: float, position_std: float = 0.0) -> np.ndarray:
+    """Return P0 = B R1 B^T = T_s^2 R1, Persson (6.25); a known position spread overrides."""
+    p0 = [T_s ** 2 * v for v in cfg.R1]
+    if position_std > 0.0:
+        p0[3] = position_std ** 2
+    return np.diag(p0)
+
+
+def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float) -> list:
+    """Return x + T_s (g(x) + B u), Persson (4.18) with (6.9) and (6.21)."""
+    i_a, i_b, v, xp, F = x[0], x[1], x[2], x[3], x[4]
+    s = math.sin(mp.p * xp)
+    c = math.cos(mp.p * xp)
+    L = mp.L
+    return [i_a + T_s * (u_ab[0] - mp.R * i_a + mp.K_m * v * s) / L,
+            i_b + T_s * (u_ab[1] - mp.R * i_b - mp.K_m * v * c) / L,
+            v + T_s * (1.5 * mp.K_m * (i_b * c - i_a * s) - mp.K_f * v - F) / mp.m,
+            xp + T_s * v,
+            F]
+
+
+def jacobian(x, mp: LinearPmsmParams) -> list:
+    """Return grad g of (6.9) + (6.21) as 5 rows, Persson (6.15) with sin(p x_p) [erratum]."""
+    i_a, i_b, v, xp = x[0], x[1], x[2], x[3]
+    s = math.sin(mp.p * xp)
+    c = math.cos(mp.p * xp)
+    L, p, K_m, m = mp.L, mp.p, mp.K_m, mp.m
+    a = 1.5 * K_m / m
+    return [[-mp.R / L, 0.0, K_m * s / L, p * K_m * v * c / L, 0.0],
+            [0.0, -mp.R / L, -K_m * c / L, p * K_m * v * s / L, 0.0],
+            [-a * s, a * c, -mp.K_f / m, a * p * (-i_b * s - i_a * c), -1.0 / m],
+            [0.0, 0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0]]
+
+
+class _EkfBase:
+    """State and read-outs common to both implementations."""
+
+    def __init__(self, mp: LinearPmsmParams, cfg: EkfConfig, T_s: float) -> None:
+        self.mp = mp
+        self.cfg = cfg
+        self.T_s = T_s
+        self.q_diag = process_noise(cfg, T_s)
+        self.nis = 0.0
+        self.innovation = (0.0, 0.0)
+
+    @property
+    def theta_e(self) -> float:
+        """Estimated electrical angle (rad), wrapped."""
+        return wrap_angle(self.mp.p * self.x_list()[3])
+
+
+class FilterpyEkf(_EkfBase):
+    """Persson's EKF on filterpy.kalman.ExtendedKalmanFilter (the reference implementation)."""
+
+    def __init__(self, mp, cfg, T_s, position: float, position_std: float = 0.0) -> None:
+        super().__init__(mp, cfg, T_s)
+        self.kf = ExtendedKalmanFilter(dim_x=5, dim_z=2)
+        self.kf.Q = np.diag(self.q_diag)
+        self.kf.R = np.diag(cfg.R2)
+        self.reset(position, position_std)
+
+    def reset(self, position: float, position_std: float = 0.0) -> None:
+        """Initialise at rest at ``position`` (m), Persson §4.9: x0 = [0, 0, 0, x, 0]."""
+        self.kf.x = np.array([0.0, 0.0, 0.0, float(position), 0.0])
+        self.kf.P = initial_covariance(self.cfg, self.T_s, position_std)
+
+    def x_list(self) -> list:
+        return self.kf.x.tolist()
+
+    def P_array(self) -> np.ndarray:
+        return self.kf.P
+
+    def P_flat(self) -> tuple:
+        return tuple(self.kf.P.ravel().tolist())
+
+    def update(self, i_ab) -> None:
+        """Measurement update with the measured currents (A), then symmetrise P (4.23)."""
+        z = np.asarray(i_ab, dtype=float)
+        H = np.hstack([np.eye(2), np.zeros((2, 3))])
+        self.kf.update(z, lambda _x: H, lambda x: x[:2])
+        self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
+        self.innovation = (float(self.kf.y[0]), float(self.kf.y[1]))
+        self.nis = float(self.kf.y @ self.kf.SI @ self.kf.y)
+
+    def predict(self, u_ab) -> None:
+        """Time update to the next sample with the voltage applied over it (V)."""
+        self.kf.F = np.eye(5) + self.T_s * np.array(jacobian(self.kf.x, self.mp))
+        self.kf.x = np.array(predict_state(self.kf.x, u_ab, self.mp, self.T_s))
+        self.kf.P = self.kf.F @ self.kf.P @ self.kf.F.T + self.kf.Q
+
+
+class FastEkf(_EkfBase):
+    """The same filter in plain Python floats, exploiting H = [I 0] and the sparse Jacobian."""
+
+    def __init__(self, mp, cfg, T_s, position: float, position_std: float = 0.0) -> None:
+        super().__init__(mp, cfg, T_s)
+        self.R2 = cfg.R2
+        self.reset(position, position_std)
+
+    def reset(self, position: float, position_std: float = 0.0) -> None:
+        """Initialise at rest at ``position`` (m), Persson §4.9: x0 = [0, 0, 0, x, 0]."""
+        self.x = [0.0, 0.0, 0.0, float(position), 0.0]
+        self.P = initial_covariance(self.cfg, self.T_s, position_std).tolist()
+
+    def x_list(self) -> list:
+        return list(self.x)
+
+    def P_array(self) -> np.ndarray:
+        return np.array(self.P)
+
+    def P_flat(self) -> tuple:
+        return tuple(v for row in self.P for v in row)
+
+    def update(self, i_ab) -> None:
+        """Measurement update P = P - K S K^T, Persson (4.9), then symmetrise (4.23)."""
+        P, x = self.P, self.x
+        y0 = i_ab[0] - x[0]
+        y1 = i_ab[1] - x[1]
+        s00 = P[0][0] + self.R2[0]
+        s01 = 0.5 * (P[0][1] + P[1][0])
+        s11 = P[1][1] + self.R2[1]
+        det = s00 * s11 - s01 * s01
+        i00, i01, i11 = s11 / det, -s01 / det, s00 / det
+        # H = [I 0]: P H^T is columns 0, 1 of P; K = P H^T S^-1; K S K^T = K (P H^T)^T
+        ph = [(r[0], r[1]) for r in P]
+        K = [(a * i00 + b * i01, a * i01 + b * i11) for a, b in ph]
+        self.x = [xi + k0 * y0 + k1 * y1 for xi, (k0, k1) in zip(x, K)]
+        newP = [[pij - k0 * a - k1 * b for pij, (a, b) in zip(row, ph)]
+                for row, (k0, k1) in zip(P, K)]
+        self.P = [[0.5 * (newP[i][j] + newP[j][i]) for j in range(5)] for i in range(5)]
+        self.innovation = (y0, y1)
+        self.nis = y0 * (i00 * y0 + i01 * y1) + y1 * (i01 * y0 + i11 * y1)
+
+    def predict(self, u_ab) -> None:
+        """Time update P = F P F^T + Q with F = I + T_s grad g, written out for its zeros."""
+        G = jacobian(self.x, self.mp)
+        T = self.T_s
+        f00, f02, f03 = 1.0 + T * G[0][0], T * G[0][2], T * G[0][3]
+        f11, f12, f13 = 1.0 + T * G[1][1], T * G[1][2], T * G[1][3]
+        f20, f21, f22, f23, f24 = (T * G[2][0], T * G[2][1], 1.0 + T * G[2][2], T * G[2][3],
+                                   T * G[2][4])
+        P0, P1, P2, P3, P4 = self.P
+        M = ([f00 * a + f02 * c + f03 * d for a, c, d in zip(P0, P2, P3)],
+             [f11 * b + f12 * c + f13 * d for b, c, d in zip(P1, P2, P3)],
+             [f20 * a + f21 * b + f22 * c + f23 * d + f24 * e
+              for a, b, c, d, e in zip(P0, P1, P2, P3, P4)],
+             [T * c + d for c, d in zip(P2, P3)],
+             list(P4))
+        q = self.q_diag
+        newP = [[f00 * m0 + f02 * m2 + f03 * m3,
+                 f11 * m1 + f12 * m2 + f13 * m3,
+                 f20 * m0 + f21 * m1 + f22 * m2 + f23 * m3 + f24 * m4,
+                 T * m2 + m3,
+                 m4] for m0, m1, m2, m3, m4 in M]
+        for i in range(5):
+            newP[i][i] += q[i]
+        self.P = newP
+        self.x = predict_state(self.x, u_ab, self.mp, self.T_s)
+
+
+def make_ekf(mp, cfg: EkfConfig, T_s: float, position: float, position_std: float = 0.0):
+    """Return the configured implementation initialised at ``position`` (m)."""
+    cls = FastEkf if cfg.implementation == 'fast' else FilterpyEkf
+    return cls(mp, cfg, T_s, position, position_std)

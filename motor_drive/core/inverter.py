@@ -1,0 +1,80 @@
+"""
+Inverter and current measurement models, Persson §6.2.
+
+The inverter applies the command of sample k over [k+1, k+2] (one sample of computation
+delay on the DSP) and saturates the phase voltage from the bus. The ADC samples in the
+middle of the PWM off period, so the output is limited to 95 % (Persson §6.2.3).
+"""
+
+import dataclasses
+import math
+
+from motor_drive.core.config import check_fields, spec
+
+__all__ = ['InverterConfig', 'CurrentSensorConfig', 'limit_voltage', 'quantise']
+
+
+@dataclasses.dataclass(frozen=True)
+class InverterConfig:
+    """Power stage: bus, usable voltage, sampling and integration (delay: one sample)."""
+
+    T_s: float = dataclasses.field(default=80e-6, metadata=spec(
+        's', gt=1e-7, le=1e-2, source='Persson §6.2.3 (12.5 kHz)', doc='sampling period'))
+    u_dc: float = dataclasses.field(default=80.0, metadata=spec(
+        'V', gt=0.0, le=1500.0, source='Persson §6.2', doc='DC bus voltage'))
+    voltage_margin: float = dataclasses.field(default=0.95, metadata=spec(
+        '', gt=0.0, le=1.0, source='Persson §6.2.3', doc='usable fraction of the voltage'))
+    # Digest §8.1 suggests RK4 at <= T_s/8; T_s/4 = 20 us is 0.09 of L/R and stays within
+    # 1e-6 A of scipy's solve_ivp (test_plant.py), so the cheaper default is kept.
+    substeps: int = dataclasses.field(default=4, metadata=spec(
+        '', ge=1, le=64, source='digest §8.1', doc='RK4 substeps per sample'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @property
+    def u_max(self) -> float:
+        """Largest |u_alpha_beta| (V): space-vector limit u_dc / sqrt 3 times the margin."""
+        return self.voltage_margin * self.u_dc / math.sqrt(3.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class CurrentSensorConfig:
+    """Shunt + ADC per phase: additive Gaussian noise, then quantisation."""
+
+    noise_std: float = dataclasses.field(default=0.05, metadata=spec(
+        'A', ge=0.0, le=10.0, source='digest §9 (not given in the thesis)',
+        doc='current noise, 1 sigma per phase'))
+    adc_bits: int = dataclasses.field(default=12, metadata=spec(
+        'bit', ge=0, le=24, doc='ADC resolution; 0 = no quantisation'))
+    adc_full_scale: float = dataclasses.field(default=10.0, metadata=spec(
+        'A', gt=0.0, le=1e4, doc='ADC range is +- full scale'))
+    encoder_resolution: float = dataclasses.field(default=10e-6, metadata=spec(
+        'm', ge=0.0, le=1e-2, source='Persson §6.2 (LIDA 18C, 10 um)',
+        doc='reference encoder resolution; 0 = exact'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @property
+    def lsb(self) -> float:
+        """Return the ADC step (A), 0 when quantisation is off."""
+        if self.adc_bits == 0:
+            return 0.0
+        return 2.0 * self.adc_full_scale / (2 ** self.adc_bits)
+
+
+def limit_voltage(u_alpha: float, u_beta: float, u_max: float) -> tuple:
+    """Return the command scaled into the circle |u| <= u_max, and whether it was limited."""
+    mag = math.hypot(u_alpha, u_beta)
+    if mag <= u_max:
+        return u_alpha, u_beta, False
+    k = u_max / mag
+    return u_alpha * k, u_beta * k, True
+
+
+def quantise(value: float, step: float, full_scale: float) -> float:
+    """Round to the nearest ADC step and clip to +- full scale."""
+    if step > 0.0:
+        value = round(value / step) * step
+    return min(max(value, -full_scale), full_scale)

@@ -1,0 +1,76 @@
+"""
+Lock monitor of the sensorless estimator: a lost lock is declared, never hidden.
+
+The EKF cannot tell that it converged to a wrong pole pair (Persson (4.50)), but a wrong
+angle shows as persistent current innovations, an impossible speed, or a position outside
+the travel. Once declared, the loss is latched until the estimator is re-initialised.
+"""
+
+import dataclasses
+import math
+
+from motor_drive.core.config import check_fields, spec
+
+__all__ = ['LockMonitorConfig', 'LockMonitor']
+
+
+@dataclasses.dataclass(frozen=True)
+class LockMonitorConfig:
+    """Thresholds of the lock monitor and of the observability flag (Persson §4.10)."""
+
+    innovation_max: float = dataclasses.field(default=0.6, metadata=spec(
+        'A', gt=0.0, le=100.0, doc='limit of the filtered innovation magnitude'))
+    innovation_samples: int = dataclasses.field(default=250, metadata=spec(
+        'samples', ge=1, le=10 ** 6, doc='time constant of the innovation filter'))
+    v_max: float = dataclasses.field(default=4.0, metadata=spec(
+        'm/s', gt=0.0, le=1e3, doc='speed estimate beyond this is not physical'))
+    travel_margin: float = dataclasses.field(default=0.01, metadata=spec(
+        'm', ge=0.0, le=100.0, doc='position estimate may exceed the travel by this'))
+    observable_speed: float = dataclasses.field(default=0.02, metadata=spec(
+        'm/s', ge=0.0, le=100.0, doc='below this |v| the EMF carries no position (4.49)'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class LockMonitor:
+    """Filter the innovation and check speed/travel plausibility once per sample."""
+
+    def __init__(self, cfg: LockMonitorConfig, x_min: float, x_max: float) -> None:
+        self.cfg = cfg
+        self.x_min = x_min - cfg.travel_margin
+        self.x_max = x_max + cfg.travel_margin
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the history (after re-initialisation)."""
+        self.innovation_rms = 0.0
+        self._ms = 0.0
+        self.fault = ''
+
+    @property
+    def locked(self) -> bool:
+        """True while no loss of lock has been declared."""
+        return not self.fault
+
+    def observable(self, v_p: float) -> bool:
+        """Return whether the speed carries position information (Persson §4.10)."""
+        return abs(v_p) >= self.cfg.observable_speed
+
+    def check(self, innovation: tuple, v_p: float, x_p: float) -> str:
+        """Update with one sample; return the (latched) fault text, empty while locked."""
+        a = 1.0 / self.cfg.innovation_samples
+        self._ms += a * (innovation[0] ** 2 + innovation[1] ** 2 - self._ms)
+        self.innovation_rms = math.sqrt(self._ms)
+        if self.fault:
+            return self.fault
+        if not all(math.isfinite(v) for v in (*innovation, v_p, x_p)):
+            self.fault = 'estimate is not finite'
+        elif self.innovation_rms > self.cfg.innovation_max:
+            self.fault = (f'current innovation {self.innovation_rms:.2f} A rms > '
+                          f'{self.cfg.innovation_max} A: angle estimate inconsistent')
+        elif abs(v_p) > self.cfg.v_max:
+            self.fault = f'speed estimate {v_p:.2f} m/s beyond {self.cfg.v_max} m/s'
+        elif not self.x_min <= x_p <= self.x_max:
+            self.fault = f'position estimate {x_p * 1e3:.1f} mm outside the travel'
+        return self.fault

@@ -1,0 +1,72 @@
+"""Scenario metrics of a run, as written to summary.json (units in the key names)."""
+
+import math
+
+import numpy as np
+
+from motor_drive.core.transforms import inverse_clarke
+
+__all__ = ['summarise', 'segment_final_errors']
+
+MOVING_SPEED = 0.01     # m/s: |v| above which the glider counts as moving
+
+
+def _wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def segment_final_errors(t, x, r) -> list:
+    """Return |x - r| (m) at the end of each constant-reference segment and at the end."""
+    change = np.flatnonzero(np.abs(np.diff(r)) > 1e-9)
+    ends = list(change) + [len(r) - 1]
+    # a segment that starts at t = 0 with x = r is no step; skip segments under 5 ms
+    out = []
+    start = 0
+    for e in ends:
+        if t[e] - t[start] >= 5e-3:
+            out.append(float(abs(x[e] - r[e])))
+        start = e + 1
+    return out
+
+
+def summarise(trace, pole_period: float) -> dict:
+    """Return the metrics of a trace (see README for definitions)."""
+    t = trace['t']
+    x, v, r = trace['x_true'], trace['v_true'], trace['x_ref']
+    x_hat = trace['x_hat']
+    ang_err = _wrap(trace['theta_hat'] - trace['theta_true'])
+    est_err = x_hat[:, 3] - x
+    moving = np.abs(v) >= MOVING_SPEED
+    i_ab = trace['i_ab_true']
+    i_abc = np.array(inverse_clarke(i_ab[:, 0], i_ab[:, 1]))
+    finals = segment_final_errors(t, x, r)
+    lost_monitor = bool(np.any(trace['status'] == 2))
+    lost_truth = bool(np.any(np.abs(ang_err) > math.pi / 2))
+    out = {
+        'samples': int(len(t)),
+        'duration_s': float(t[-1] + (t[1] - t[0])) if len(t) > 1 else 0.0,
+        'final_position_error_mm': 1e3 * max(finals) if finals else float('nan'),
+        'final_position_errors_mm': [1e3 * e for e in finals],
+        'max_position_error_moving_mm': 1e3 * float(np.max(np.abs(est_err[moving])))
+        if moving.any() else 0.0,
+        'max_position_estimation_error_mm': 1e3 * float(np.max(np.abs(est_err))),
+        'angle_error_rms_deg_el': float(np.degrees(np.sqrt(np.mean(ang_err ** 2)))),
+        'angle_error_max_deg_el': float(np.degrees(np.max(np.abs(ang_err)))),
+        'angle_error_max_moving_deg_el': float(np.degrees(np.max(np.abs(ang_err[moving]))))
+        if moving.any() else 0.0,
+        'angle_error_max_standstill_deg_el': float(np.degrees(np.max(np.abs(ang_err[~moving]))))
+        if (~moving).any() else 0.0,
+        'peak_speed_m_s': float(np.max(np.abs(v))),
+        'peak_speed_positive_m_s': float(max(np.max(v), 0.0)),
+        'peak_speed_negative_m_s': float(min(np.min(v), 0.0)),
+        'peak_current_a': float(np.max(np.abs(i_abc))),
+        'peak_phase_voltage_v': float(np.max(np.abs(np.array(
+            inverse_clarke(trace['u_ab'][:, 0], trace['u_ab'][:, 1]))))),
+        'final_load_estimate_n': float(x_hat[-1, 4]),
+        'final_load_true_n': float(trace['load_true'][-1]),
+        'lock_lost': lost_monitor or lost_truth,
+        'lock_lost_declared': lost_monitor,
+        'angle_error_exceeded_90deg_el': lost_truth,
+        'output_disabled_samples': int(np.sum(trace['enabled'] == 0)),
+    }
+    return out

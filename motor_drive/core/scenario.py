@@ -1,0 +1,160 @@
+"""
+Scenario configuration (one YAML file per thesis experiment) and the in-process runner.
+
+A scenario file holds any subset of the ``DriveConfig`` sections; what it leaves out takes
+the defaults (thesis values). ``motor_file`` names a file of ``config/motors/``.
+"""
+
+import dataclasses
+import pathlib
+
+import numpy as np
+
+from motor_drive.core.config import check_fields, from_dict, load_yaml, spec
+from motor_drive.core.control.position import ControllerConfig
+from motor_drive.core.drive import DriveController, DriveEstimator
+from motor_drive.core.ekf import EkfConfig
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
+from motor_drive.core.linear_pmsm import LinearPmsm, LinearPmsmParams
+from motor_drive.core.loads import LoadConfig
+from motor_drive.core.lock_monitor import LockMonitorConfig
+from motor_drive.core.plant import SimulatedPlant
+from motor_drive.core.profiles import make_profile, ReferenceConfig
+from motor_drive.core.trace import Trace
+
+__all__ = ['RunConfig', 'ModelError', 'DriveConfig', 'load_scenario', 'run_in_process',
+           'config_dir']
+
+
+def config_dir() -> pathlib.Path:
+    """Return the package's config/ directory (source tree or installed share/)."""
+    here = pathlib.Path(__file__).resolve().parents[2] / 'config'
+    if here.is_dir():
+        return here
+    from ament_index_python.packages import get_package_share_directory
+    return pathlib.Path(get_package_share_directory('motor_drive')) / 'config'
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """Duration, seed and initial conditions of a run."""
+
+    name: str = 'unnamed'
+    description: str = ''
+    duration: float = dataclasses.field(default=0.2, metadata=spec('s', gt=0.0, le=1e4))
+    seed: int = dataclasses.field(default=1, metadata=spec('', ge=0, le=2 ** 63 - 1))
+    x0: float = dataclasses.field(default=0.03, metadata=spec(
+        'm', ge=-100.0, le=100.0, doc='true initial position'))
+    estimate_offset: float = dataclasses.field(default=0.0, metadata=spec(
+        'm', ge=-1.0, le=1.0, doc='initial EKF position minus the true one (L-S3)'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelError:
+    """Factors on the drive's model (EKF and controller) vs the plant, Persson Table 6.2."""
+
+    L: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+    R: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+    K_m: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+    K_f: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+    m: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+    T_s: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class DriveConfig:
+    """Everything a run needs: plant truth, drive design and the experiment."""
+
+    run: RunConfig = RunConfig()
+    motor: LinearPmsmParams = LinearPmsmParams()
+    inverter: InverterConfig = InverterConfig()
+    sensor: CurrentSensorConfig = CurrentSensorConfig()
+    load: LoadConfig = LoadConfig()
+    ekf: EkfConfig = EkfConfig()
+    monitor: LockMonitorConfig = LockMonitorConfig()
+    controller: ControllerConfig = ControllerConfig()
+    reference: ReferenceConfig = ReferenceConfig()
+    model_error: ModelError = ModelError()
+
+    def __post_init__(self) -> None:
+        mp = self.motor
+        if not mp.x_min <= self.run.x0 <= mp.x_max:
+            raise ConfigError(f'run.x0 = {self.run.x0} m is outside the travel '
+                              f'{mp.x_min} .. {mp.x_max} m')
+        self.reference.check_travel(mp.x_min, mp.x_max)
+
+    @property
+    def drive_model(self) -> LinearPmsmParams:
+        """The motor as the EKF and the controller believe it (with the model error)."""
+        e = self.model_error
+        return self.motor.scaled(L=e.L, R=e.R, K_m=e.K_m, K_f=e.K_f, m=e.m)
+
+    @property
+    def drive_T_s(self) -> float:
+        """Sampling period the drive's discretisation assumes (s)."""
+        return self.inverter.T_s * self.model_error.T_s
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples of the run."""
+        return int(round(self.run.duration / self.inverter.T_s))
+
+
+def load_scenario(path, overrides: dict = None) -> DriveConfig:
+    """Load a scenario YAML (with its ``motor_file``) into a validated DriveConfig."""
+    path = pathlib.Path(path)
+    data = load_yaml(path)
+    motor_file = data.pop('motor_file', None)
+    if motor_file is not None:
+        motor_path = config_dir() / 'motors' / motor_file
+        motor = load_yaml(motor_path)
+        if 'motor' not in motor:
+            raise ConfigError(f'{motor_path}: expected a top-level "motor" mapping')
+        data['motor'] = {**motor['motor'], **data.get('motor', {})}
+    for key, value in (overrides or {}).items():
+        data.setdefault(key, {}).update(value)
+    try:
+        return from_dict(DriveConfig, data, base=DriveConfig())
+    except ConfigError as exc:
+        raise ConfigError(f'{path}: {exc}') from None
+
+
+def build_blocks(cfg: DriveConfig):
+    """Return (plant, estimator, controller, reference) for a run, fresh and seeded."""
+    rng = np.random.default_rng(cfg.run.seed)
+    plant = SimulatedPlant(LinearPmsm(cfg.motor), cfg.inverter, cfg.sensor, cfg.load,
+                           cfg.run.x0, rng)
+    model, T_s = cfg.drive_model, cfg.drive_T_s
+    estimator = DriveEstimator(model, cfg.ekf, cfg.monitor, T_s,
+                               cfg.run.x0 + cfg.run.estimate_offset)
+    controller = DriveController(model, cfg.controller, T_s, cfg.inverter.u_max)
+    return plant, estimator, controller, make_profile(cfg.reference)
+
+
+def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
+    """
+    Run the scenario with the core blocks only (no DDS), in the graph's order.
+
+    ``progress(k, n)`` is called every 1000 samples when given.
+    """
+    plant, estimator, controller, reference = build_blocks(cfg)
+    n = cfg.n_samples
+    trace = Trace(n)
+    for k in range(n):
+        meas = plant.measure()
+        truth = plant.truth()
+        est = estimator.step(meas)
+        cmd = controller.step(meas, est, reference(meas.t))
+        plant.apply(cmd.u_ab, cmd.enabled)
+        trace.record(meas, truth, est, cmd)
+        plant.advance()
+        if progress is not None and k % 1000 == 0:
+            progress(k, n)
+    return trace

@@ -1,0 +1,51 @@
+"""Per-sample record of a run (in-process or read back from a bag) as numpy arrays."""
+
+import numpy as np
+
+__all__ = ['Trace', 'FIELDS']
+
+# name -> number of columns
+FIELDS = {
+    't': 1, 'i_abc_meas': 3, 'u_ab': 2, 'x_true': 1, 'v_true': 1, 'theta_true': 1,
+    'i_ab_true': 2, 'load_true': 1, 'x_hat': 5, 'theta_hat': 1, 'nis': 1, 'status': 1,
+    'x_ref': 1, 'u_cmd': 2, 'enabled': 1, 'i_dq': 2, 'i_dq_ref': 2,
+}
+
+
+class Trace:
+    """Fixed-size arrays filled sample by sample; ``n`` shrinks to the samples recorded."""
+
+    def __init__(self, n: int) -> None:
+        self.data = {k: np.full((n, c), np.nan) for k, c in FIELDS.items()}
+        self.n = 0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        a = self.data[name][:self.n]
+        return a[:, 0] if a.shape[1] == 1 else a
+
+    def record(self, meas, truth, est, cmd) -> None:
+        """Store one sample from the core records."""
+        i = self.n
+        d = self.data
+        d['t'][i] = meas.t
+        d['i_abc_meas'][i] = meas.i_abc
+        d['u_ab'][i] = meas.u_ab
+        d['x_true'][i] = truth.position
+        d['v_true'][i] = truth.velocity
+        d['theta_true'][i] = truth.theta_e
+        d['i_ab_true'][i] = truth.i_ab
+        d['load_true'][i] = truth.load_force
+        d['x_hat'][i] = est.x
+        d['theta_hat'][i] = est.theta_e
+        d['nis'][i] = est.nis
+        d['status'][i] = est.status
+        d['x_ref'][i] = cmd.position_ref
+        d['u_cmd'][i] = cmd.u_ab
+        d['enabled'][i] = cmd.enabled
+        d['i_dq'][i] = (cmd.i_d, cmd.i_q)
+        d['i_dq_ref'][i] = (cmd.i_d_ref, cmd.i_q_ref)
+        self.n += 1
+
+    def to_npz(self, path) -> None:
+        """Save the recorded samples."""
+        np.savez_compressed(path, **{k: v[:self.n] for k, v in self.data.items()})

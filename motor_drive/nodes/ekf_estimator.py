@@ -1,0 +1,130 @@
+"""
+ekf_estimator: stator-frame EKF (Persson §4.6) on the measurement stream.
+
+Publishes ``estimator_state`` for every measurement k, ``joint_states`` for robot stacks,
+and serves ``~/reset`` (ResetEstimator). A malformed measurement or a skipped/stale sample
+index is reported and marks the estimate LOST, so the controller disables its output.
+"""
+
+import dataclasses
+
+from motor_drive_msgs.msg import EstimatorState, Measurement
+from motor_drive_msgs.srv import ResetEstimator
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from motor_drive.core.config import check_fields, spec
+from motor_drive.core.drive import DriveEstimator, STATUS_LOST
+from motor_drive.core.scenario import DriveConfig
+from motor_drive.nodes import conversions as conv
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
+from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.qos import LOCKSTEP, STATUS
+
+__all__ = ['EkfEstimatorNode', 'EkfEstimatorSettings', 'main']
+
+
+@dataclasses.dataclass(frozen=True)
+class EkfEstimatorSettings:
+    """Node settings of ekf_estimator (parameters ``node.*``)."""
+
+    joint_name: str = 'linear_axis'
+    joint_state_every: int = dataclasses.field(default=10, metadata=spec(
+        'samples', ge=1, le=10 ** 9))
+    diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
+        'samples', ge=1, le=10 ** 9))
+    frame_id: str = 'motor'
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class EkfEstimatorNode(Node):
+    """EKF estimator; see the module docstring."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('ekf_estimator', **kwargs)
+        cfg = declare_config(self, DriveConfig, DriveConfig())
+        self.settings = declare_config(self, EkfEstimatorSettings, EkfEstimatorSettings(),
+                                       prefix='node.')
+        self.estimator = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
+                                        cfg.run.x0 + cfg.run.estimate_offset)
+        self.last_k = None
+        self.last_msg = None          # answer to a re-sent measurement
+        self.fault = ''
+        self.diag = Diagnostics(self, self.settings.diagnostics_every)
+        self.pub_state = self.create_publisher(EstimatorState, 'estimator_state', LOCKSTEP)
+        self.pub_joint = self.create_publisher(JointState, 'joint_states', STATUS)
+        self.create_subscription(Measurement, 'measurement', self.on_measurement, LOCKSTEP)
+        self.create_service(ResetEstimator, '~/reset', self.on_reset)
+        self.diag.set(OK, f'ready ({cfg.ekf.implementation} EKF, convention '
+                      f'{cfg.ekf.convention})')
+
+    def on_reset(self, request, response):
+        self.estimator.reset(request.position, request.position_std)
+        self.fault = ''
+        self.diag.set(OK, f'reset at {request.position * 1e3:.2f} mm')
+        response.success, response.message = True, 'reset'
+        return response
+
+    def _sequence_fault(self, k: int) -> str:
+        if self.last_k is None or k == self.last_k + 1:
+            return ''
+        if k <= self.last_k:
+            return 'stale'
+        return f'skipped samples {self.last_k + 1}..{k - 1}'
+
+    def on_measurement(self, msg: Measurement) -> None:
+        try:
+            meas = conv.measurement_from_msg(msg)
+        except conv.MessageError as exc:
+            self.fault = f'bad measurement k={msg.k}: {exc}'
+            self.diag.set(ERROR, self.fault)
+            self.publish_lost(int(msg.k))
+            self.last_k = int(msg.k)
+            return
+        if meas.k == self.last_k and self.last_msg is not None:
+            self.pub_state.publish(self.last_msg)     # the inverter re-sent sample k
+            return
+        seq = self._sequence_fault(meas.k)
+        if seq == 'stale':
+            self.diag.set(WARN, f'stale measurement k={meas.k} after {self.last_k}: ignored')
+            return
+        if seq and not self.fault:
+            self.fault = seq
+            self.diag.set(ERROR, f'measurement stream: {seq}')
+        self.last_k = meas.k
+        est = self.estimator.update(meas)
+        if self.fault:
+            est = dataclasses.replace(est, status=STATUS_LOST, fault=self.fault)
+        elif est.fault and self.diag.level == OK:
+            self.diag.set(ERROR, f'lock lost: {est.fault}')
+        frame = self.settings.frame_id
+        self.last_msg = conv.estimate_to_msg(est, meas.t, frame)
+        self.pub_state.publish(self.last_msg)
+        self.estimator.predict(meas)      # after publishing: off the loop's critical path
+        self.diag.tick(k=meas.k, nis=f'{est.nis:.3g}',
+                       innovation_rms=f'{self.estimator.monitor.innovation_rms:.3g}')
+        if meas.k % self.settings.joint_state_every == 0:
+            js = JointState()
+            js.header.stamp = conv.stamp(meas.t)
+            js.header.frame_id = frame
+            js.name = [self.settings.joint_name]
+            js.position, js.velocity, js.effort = [est.x[3]], [est.x[2]], [est.x[4]]
+            self.pub_joint.publish(js)
+
+    def publish_lost(self, k: int) -> None:
+        msg = EstimatorState()
+        msg.k = k
+        msg.status = EstimatorState.STATUS_LOST
+        msg.fault = self.fault
+        self.last_msg = msg
+        self.pub_state.publish(msg)
+
+
+def main(args=None) -> None:
+    run(EkfEstimatorNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,177 @@
+"""
+inverter_sim: the simulated power stage and plant, owner of simulated time.
+
+Lock-step (default): publish measurement k (and truth, /clock), wait for the voltage
+command of k, apply it, integrate to k+1. Real-time: free-run at ``node.realtime_rate``
+samples per wall second, apply commands that arrived, count missed deadlines.
+"""
+
+import dataclasses
+import time
+
+from motor_drive_msgs.msg import Measurement, PlantTruth, VoltageCommand
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import Trigger
+
+from motor_drive.core.config import check_fields, spec
+from motor_drive.core.scenario import build_blocks, DriveConfig
+from motor_drive.nodes import conversions as conv
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
+from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.qos import LOCKSTEP, RESEND_PERIOD, STATUS
+
+__all__ = ['InverterSimNode', 'InverterSimSettings', 'main']
+
+
+@dataclasses.dataclass(frozen=True)
+class InverterSimSettings:
+    """Node settings of inverter_sim (parameters ``node.*``)."""
+
+    mode: str = dataclasses.field(default='lockstep', metadata=spec(
+        choices=('lockstep', 'realtime')))
+    realtime_rate: float = dataclasses.field(default=1000.0, metadata=spec(
+        'samples/s', gt=0.0, le=1e5, doc='wall-clock sample rate in real-time mode'))
+    autostart: bool = True
+    min_subscribers: int = dataclasses.field(default=2, metadata=spec(
+        '', ge=0, le=100, doc='measurement subscribers to wait for before sample 0'))
+    command_timeout: float = dataclasses.field(default=2.0, metadata=spec(
+        's', gt=0.0, le=3600.0, doc='wall time without a command before the output is cut'))
+    diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
+        'samples', ge=1, le=10 ** 9))
+    clock_every: int = dataclasses.field(default=10, metadata=spec(
+        'samples', ge=1, le=10 ** 9, doc='publish /clock every N samples'))
+    frame_id: str = 'motor'
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class InverterSimNode(Node):
+    """Simulated inverter + plant; see the module docstring."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('inverter_sim', **kwargs)
+        self.cfg = declare_config(self, DriveConfig, DriveConfig())
+        self.settings = declare_config(self, InverterSimSettings, InverterSimSettings(),
+                                       prefix='node.')
+        self.plant, *_ = build_blocks(self.cfg)
+        self.n_samples = self.cfg.n_samples
+        self.finished = False
+        self.running = False
+        self.missed_deadlines = 0
+        self.stale_commands = 0
+        self._waiting_since = None
+        self._last_msgs = None        # messages of the sample waiting for its command
+        self._resent_at = 0.0
+        self.resends = 0
+        self._pending = None          # real-time mode: latest command for the current k
+        self.diag = Diagnostics(self, self.settings.diagnostics_every)
+        self.pub_meas = self.create_publisher(Measurement, 'measurement', LOCKSTEP)
+        self.pub_truth = self.create_publisher(PlantTruth, 'plant_truth', LOCKSTEP)
+        self.pub_clock = self.create_publisher(ClockMsg, '/clock', STATUS)
+        self.create_subscription(VoltageCommand, 'voltage_command', self.on_command, LOCKSTEP)
+        self.create_service(Trigger, '~/start', self.on_start)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.05, self.watchdog, clock=steady)
+        if self.settings.mode == 'realtime':
+            self.create_timer(1.0 / self.settings.realtime_rate, self.realtime_tick,
+                              clock=steady)
+        self.diag.set(OK, f'ready: {self.n_samples} samples of {self.cfg.run.name}')
+
+    # --- start-up ---------------------------------------------------------------------
+    def on_start(self, _request, response):
+        response.success = self.start()
+        response.message = 'started' if response.success else 'already started'
+        return response
+
+    def start(self) -> bool:
+        if self.running or self.finished:
+            return False
+        self.running = True
+        self.diag.set(OK, f'running ({self.settings.mode})')
+        self.publish_sample()
+        return True
+
+    def watchdog(self) -> None:
+        s = self.settings
+        if not self.running and not self.finished and s.autostart:
+            if (self.pub_meas.get_subscription_count() >= s.min_subscribers
+                    and (s.mode == 'realtime' or self.count_publishers('voltage_command'))):
+                self.start()
+            return
+        if not (self.running and s.mode == 'lockstep' and self._waiting_since is not None):
+            return
+        now = time.monotonic()
+        if now - self._resent_at > RESEND_PERIOD and now - self._waiting_since > RESEND_PERIOD:
+            self._resent_at = now
+            self.resends += 1
+            self.pub_meas.publish(self._last_msgs[0])
+            self.pub_truth.publish(self._last_msgs[1])
+        if now - self._waiting_since > s.command_timeout and self.plant.enabled:
+            self.plant.apply((0.0, 0.0), False)
+            self.diag.set(ERROR, f'no voltage_command for sample {self.plant.k} within '
+                          f'{s.command_timeout} s: output disabled')
+
+    # --- the loop ---------------------------------------------------------------------
+    def publish_sample(self) -> None:
+        meas = self.plant.measure()
+        frame = self.settings.frame_id
+        self._waiting_since = time.monotonic()
+        msgs = (conv.measurement_to_msg(meas, frame),
+                conv.truth_to_msg(self.plant.truth(), meas.t, frame))
+        self.pub_meas.publish(msgs[0])          # the loop's message first
+        self.pub_truth.publish(msgs[1])
+        self._last_msgs = msgs
+        if meas.k % self.settings.clock_every == 0:
+            clock = ClockMsg()
+            clock.clock = conv.stamp(meas.t)
+            self.pub_clock.publish(clock)
+
+    def on_command(self, msg: VoltageCommand) -> None:
+        k, u_ab, enabled, fault = conv.command_from_msg(msg)
+        if not self.running:
+            return
+        if k != self.plant.k:
+            self.stale_commands += 1
+            self.diag.set(WARN, f'stale voltage_command k={k} at sample {self.plant.k}',
+                          stale_commands=self.stale_commands)
+            return
+        if fault and self.diag.level == OK:
+            self.diag.set(WARN, f'output disabled by {msg.source}: {fault}')
+        if self.settings.mode == 'realtime':
+            self._pending = (u_ab, enabled)
+            return
+        self.plant.apply(u_ab, enabled)
+        self.step()
+
+    def realtime_tick(self) -> None:
+        if not self.running:
+            return
+        if self._pending is None:
+            self.missed_deadlines += 1       # the last command stays held
+        else:
+            self.plant.apply(*self._pending)
+        self._pending = None
+        self.step()
+
+    def step(self) -> None:
+        self.plant.advance()
+        self.diag.tick(k=self.plant.k, missed_deadlines=self.missed_deadlines, resends=self.resends,
+                       voltage_limited=self.plant.voltage_limited)
+        if self.plant.k >= self.n_samples:
+            self.running = False
+            self.finished = True
+            self.diag.set(OK, f'finished: {self.n_samples} samples',
+                          missed_deadlines=self.missed_deadlines)
+            return
+        self.publish_sample()
+
+
+def main(args=None) -> None:
+    run(InverterSimNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,163 @@
+"""
+position_controller: LQ position + PI current control (Persson §6.5.2) on the estimate.
+
+Pairs ``measurement`` k with ``estimator_state`` k, publishes ``voltage_command`` k and
+``dq_currents`` k. Faults (lost lock, silent estimator, bad input) latch the output
+disabled; ``~/clear_fault`` re-enables it. ``position_command`` (std_msgs/Float64, m)
+overrides the configured reference profile.
+"""
+
+import dataclasses
+import math
+import time
+
+from motor_drive_msgs.msg import DqCurrents, EstimatorState, Measurement, VoltageCommand
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from motor_drive.core.config import check_fields, spec
+from motor_drive.core.drive import DriveController
+from motor_drive.core.profiles import make_profile
+from motor_drive.core.scenario import DriveConfig
+from motor_drive.nodes import conversions as conv
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
+from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.qos import LOCKSTEP, STATUS
+
+__all__ = ['PositionControllerNode', 'PositionControllerSettings', 'main']
+
+
+@dataclasses.dataclass(frozen=True)
+class PositionControllerSettings:
+    """Node settings of position_controller (parameters ``node.*``)."""
+
+    estimate_timeout: float = dataclasses.field(default=2.0, metadata=spec(
+        's', gt=0.0, le=3600.0, doc='wall time to wait for estimator_state k'))
+    diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
+        'samples', ge=1, le=10 ** 9))
+    frame_id: str = 'motor'
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class PositionControllerNode(Node):
+    """Position controller; see the module docstring."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('position_controller', **kwargs)
+        self.cfg = declare_config(self, DriveConfig, DriveConfig())
+        self.settings = declare_config(self, PositionControllerSettings,
+                                       PositionControllerSettings(), prefix='node.')
+        cfg = self.cfg
+        self.controller = DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s,
+                                          cfg.inverter.u_max)
+        self.reference = make_profile(cfg.reference)
+        self.commanded = None
+        self.sensored = cfg.controller.feedback == 'encoder'
+        self.meas = {}          # k -> (measurement, wall time received)
+        self.est = {}           # k -> estimate
+        self.last_k = -1
+        self.last_msgs = None         # answer to a re-sent measurement
+        self.diag = Diagnostics(self, self.settings.diagnostics_every)
+        self.pub_cmd = self.create_publisher(VoltageCommand, 'voltage_command', LOCKSTEP)
+        self.pub_dq = self.create_publisher(DqCurrents, 'dq_currents', LOCKSTEP)
+        self.create_subscription(Measurement, 'measurement', self.on_measurement, LOCKSTEP)
+        if not self.sensored:
+            self.create_subscription(EstimatorState, 'estimator_state', self.on_estimate,
+                                     LOCKSTEP)
+        self.create_subscription(Float64, 'position_command', self.on_position_command,
+                                 STATUS)
+        self.create_service(Trigger, '~/clear_fault', self.on_clear_fault)
+        self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, K_q = '
+                      f'[{self.controller.core.K_q[0]:.1f}, {self.controller.core.K_q[1]:.1f}])')
+
+    def on_clear_fault(self, _request, response):
+        self.controller.clear()
+        self.diag.set(OK, 'fault cleared')
+        response.success, response.message = True, 'cleared'
+        return response
+
+    def on_position_command(self, msg: Float64) -> None:
+        mp = self.cfg.motor
+        x = msg.data
+        if not (math.isfinite(x) and mp.x_min <= x <= mp.x_max):
+            self.diag.set(WARN, f'position_command {x} m rejected: outside the travel '
+                          f'{mp.x_min} .. {mp.x_max} m')
+            return
+        self.commanded = x
+
+    def on_measurement(self, msg: Measurement) -> None:
+        try:
+            meas = conv.measurement_from_msg(msg)
+        except conv.MessageError as exc:
+            self.fail(int(msg.k), f'bad measurement: {exc}')
+            return
+        if meas.k == self.last_k and self.last_msgs is not None:
+            self.pub_cmd.publish(self.last_msgs[0])   # the inverter re-sent sample k
+            return
+        if meas.k < self.last_k:
+            self.diag.set(WARN, f'stale measurement k={meas.k}: ignored')
+            return
+        self.meas[meas.k] = (meas, time.monotonic())
+        self.try_step(meas.k)
+
+    def on_estimate(self, msg: EstimatorState) -> None:
+        est = conv.estimate_from_msg(msg)
+        if est.k <= self.last_k:
+            if est.k < self.last_k:
+                self.diag.set(WARN, f'stale estimator_state k={est.k}: ignored')
+            return
+        self.est[est.k] = est
+        self.try_step(est.k)
+
+    def try_step(self, k: int) -> None:
+        if k not in self.meas:
+            return
+        est = self.est.pop(k, None)
+        if est is None and not self.sensored and not self.controller.fault:
+            return                      # wait for the estimate of this sample
+        meas, _ = self.meas.pop(k)
+        x_ref = self.commanded if self.commanded is not None else self.reference(meas.t)
+        if est is None and not self.sensored:
+            cmd = self.controller.disabled(k, x_ref)
+        else:
+            cmd = self.controller.step(meas, est, x_ref)
+        if cmd.fault and self.diag.level != ERROR:
+            self.diag.set(ERROR, f'output disabled: {cmd.fault}')
+        self.publish(cmd, meas.t)
+
+    def publish(self, cmd, t: float) -> None:
+        self.last_k = cmd.k
+        frame = self.settings.frame_id
+        msg, dq = conv.command_to_msgs(cmd, t, frame, self.get_name())
+        self.pub_cmd.publish(msg)       # the loop's message first
+        self.pub_dq.publish(dq)
+        self.last_msgs = (msg, dq)
+        for k in [k for k in self.est if k <= cmd.k]:
+            del self.est[k]
+        self.diag.tick(k=cmd.k, enabled=cmd.enabled)
+
+    def fail(self, k: int, reason: str) -> None:
+        self.controller.trip(reason)
+        self.meas.pop(k, None)
+        self.publish(self.controller.disabled(k), k * self.cfg.inverter.T_s)
+
+    def watchdog(self) -> None:
+        now = time.monotonic()
+        for k, (_meas, t_rx) in sorted(self.meas.items()):
+            if now - t_rx > self.settings.estimate_timeout:
+                self.controller.trip(f'no estimator_state for sample {k} within '
+                                     f'{self.settings.estimate_timeout} s')
+                self.try_step(k)
+
+
+def main(args=None) -> None:
+    run(PositionControllerNode, args)
+
+
+if __name__ == '__main__':
+    main()

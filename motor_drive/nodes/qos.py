@@ -1,0 +1,20 @@
+"""Named QoS profiles of the suite (ROS_SETUP.md: reliable, keep-all for lock-step)."""
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+__all__ = ['LOCKSTEP', 'STATUS', 'RESEND_PERIOD']
+
+# Lock-step loop topics: reliable and keep-all, so no sample is ever dropped, not even for
+# a slow recorder (a slow reader slows the loop down instead). Volatile: a subscriber that
+# matched late is served by the inverter re-sending the sample it waits on (RESEND_PERIOD).
+LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+# Diagnostics, joint states, clock: ordinary reliable, volatile.
+STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
+
+# Wall time (s) after which the inverter re-publishes the measurement it waits an answer
+# for; the estimator and controller answer a repeated k with their cached messages.
+RESEND_PERIOD = 0.25

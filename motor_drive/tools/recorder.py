@@ -1,0 +1,137 @@
+"""Record the suite's topics to a bag while the node processes run; watch progress and health."""
+
+import signal
+import struct
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from motor_drive_msgs.msg import (DqCurrents, EstimatorState, Measurement, PlantTruth,
+                                  VoltageCommand)
+import rclpy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from motor_drive.nodes.common import make_executor
+from motor_drive.nodes.qos import LOCKSTEP, STATUS
+from motor_drive.tools.bag import BagWriter
+
+__all__ = ['record', 'TOPICS']
+
+TOPICS = (
+    ('/measurement', Measurement, LOCKSTEP), ('/plant_truth', PlantTruth, LOCKSTEP),
+    ('/estimator_state', EstimatorState, LOCKSTEP), ('/voltage_command', VoltageCommand, LOCKSTEP),
+    ('/dq_currents', DqCurrents, LOCKSTEP), ('/joint_states', JointState, STATUS),
+    ('/diagnostics', DiagnosticArray, STATUS), ('/clock', Clock, STATUS),
+)
+
+
+def _type_name(cls) -> str:
+    module = cls.__module__.split('.')
+    return f'{module[0]}/msg/{cls.__name__}'
+
+
+def sample_index(cdr: bytes) -> int:
+    """
+    Return field ``k`` of a serialized message that starts ``std_msgs/Header header; uint64 k``.
+
+    Reads the CDR bytes directly (encapsulation, stamp, frame_id, aligned uint64): the
+    recorder must keep up with the loop without deserialising every message.
+    """
+    endian = '<' if cdr[1] & 1 else '>'
+    (n,) = struct.unpack_from(endian + 'I', cdr, 12)
+    pos = 16 + n
+    pos += (-(pos - 4)) % 8
+    return struct.unpack_from(endian + 'Q', cdr, pos)[0]
+
+
+def _on_sigterm(_signum, _frame):
+    raise KeyboardInterrupt
+
+
+def record(bag_path, n_samples: int, start_processes, progress: bool = True,
+           timeout: float = 600.0) -> dict:
+    """
+    Subscribe to every topic, start the nodes, record until command n-1 arrives.
+
+    Returns {'completed', 'reason', 'samples_per_s', 'messages'}. The bag is closed in
+    every case (end of run, dead node, timeout, Ctrl-C), so what was recorded stays readable.
+    """
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('motor_drive_recorder', context=context)
+    writer = BagWriter(bag_path)
+    state = {'k': -1, 't_first': None}
+    last_k = {topic: -1 for topic, _cls, qos in TOPICS if qos is LOCKSTEP}
+
+    def make_cb(topic):
+        def cb(data):
+            writer.write(topic, time.time_ns(), data)
+            if topic in last_k:
+                last_k[topic] = sample_index(data)
+            if topic == '/voltage_command':
+                state['k'] = last_k[topic]
+                if state['t_first'] is None:
+                    state['t_first'] = time.monotonic()
+        return cb
+
+    for topic, cls, qos in TOPICS:
+        writer.add_topic(topic, _type_name(cls))
+        node.create_subscription(cls, topic, make_cb(topic), qos, raw=True)
+    executor = make_executor(context)
+    executor.add_node(node)
+    procs = None
+    completed, reason = False, ''
+    t_start = time.monotonic()
+    t_print = 0.0
+    try:
+        procs = start_processes()
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if state['k'] >= n_samples - 1:
+                completed, reason = True, 'finished'
+                break
+            dead = procs.dead()
+            if dead:
+                reason = f'node {dead[0]} exited with code {dead[1]} at sample {state["k"] + 1}'
+                break
+            if now - t_start > timeout:
+                reason = f'timeout after {timeout:.0f} s at sample {state["k"] + 1}'
+                break
+            if progress and now - t_print > 1.0:
+                t_print = now
+                rate = _rate(state, now)
+                print(f'\r  sample {state["k"] + 1}/{n_samples} '
+                      f'({100.0 * (state["k"] + 1) / n_samples:5.1f} %), {rate:6.0f} samples/s',
+                      end='', file=sys.stderr, flush=True)
+        # drain what is still queued for the recorder (bounded)
+        t_end = time.monotonic()
+        rate = _rate(state, t_end)
+        target = state['k']
+        while time.monotonic() - t_end < 10.0 and min(last_k.values()) < target:
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(5):
+            executor.spin_once(timeout_sec=0.02)
+    except KeyboardInterrupt:
+        reason = f'interrupted at sample {state["k"] + 1}'
+        rate = _rate(state, time.monotonic())
+    finally:
+        if procs is not None:
+            procs.stop()
+        writer.close()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        signal.signal(signal.SIGTERM, previous)
+        if progress:
+            print(file=sys.stderr)
+    return {'completed': completed, 'reason': reason, 'samples_per_s': rate,
+            'messages': writer.count}
+
+
+def _rate(state, now) -> float:
+    if state['t_first'] is None or now <= state['t_first']:
+        return 0.0
+    return state['k'] / (now - state['t_first'])

@@ -1,0 +1,76 @@
+"""summary.json, the PNG plot and the short printed report of a run."""
+
+import json
+import pathlib
+
+import numpy as np
+
+from motor_drive.core.metrics import summarise
+
+__all__ = ['write_report', 'format_report']
+
+KEYS = (('final_position_error_mm', 'final position error', 'mm'),
+        ('max_position_error_moving_mm', 'max position estimation error, moving', 'mm'),
+        ('angle_error_rms_deg_el', 'angle estimation error rms', 'deg el'),
+        ('angle_error_max_deg_el', 'angle estimation error max', 'deg el'),
+        ('peak_speed_m_s', 'peak speed', 'm/s'),
+        ('peak_current_a', 'peak phase current', 'A'),
+        ('peak_phase_voltage_v', 'peak phase voltage', 'V'),
+        ('lock_lost', 'lock lost', ''))
+
+
+def format_report(name: str, summary: dict) -> str:
+    """Return the short human-readable report of a run."""
+    lines = [f'{name}: {summary["samples"]} samples, {summary["duration_s"]:.3f} s simulated']
+    for key, text, unit in KEYS:
+        v = summary[key]
+        lines.append(f'  {text:42s} {v:.3f} {unit}' if not isinstance(v, bool)
+                     else f'  {text:42s} {v}')
+    return '\n'.join(lines)
+
+
+def plot(trace, path, title: str) -> None:
+    """Write the run's plot: position, angle error, currents, voltages, load."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    t = trace['t'] * 1e3
+    fig, ax = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
+    ax[0].plot(t, trace['x_ref'] * 1e3, 'k--', label='reference')
+    ax[0].plot(t, trace['x_true'] * 1e3, label='true')
+    ax[0].plot(t, trace['x_hat'][:, 3] * 1e3, ':', label='estimated')
+    ax[0].set_ylabel('position [mm]')
+    ax[0].legend(loc='best')
+    err = (trace['theta_hat'] - trace['theta_true'] + np.pi) % (2 * np.pi) - np.pi
+    ax[1].plot(t, np.degrees(err))
+    ax[1].set_ylabel('angle error [deg el]')
+    ax[2].plot(t, trace['i_abc_meas'], lw=0.6)
+    ax[2].plot(t, trace['i_dq_ref'][:, 1], 'k--', lw=0.8, label='i_q ref')
+    ax[2].set_ylabel('phase currents [A]')
+    ax[2].legend(loc='best')
+    u = trace['u_ab']
+    ax[3].plot(t, u[:, 0], lw=0.6, label='u_alpha')
+    ax[3].plot(t, u[:, 1], lw=0.6, label='u_beta')
+    ax[3].set_ylabel('applied voltage [V]')
+    ax[3].legend(loc='best')
+    ax[4].plot(t, trace['load_true'], label='true')
+    ax[4].plot(t, trace['x_hat'][:, 4], label='estimated')
+    ax[4].set_ylabel('load force [N]')
+    ax[4].set_xlabel('time [ms]')
+    ax[4].legend(loc='best')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_report(trace, out_dir, cfg, extra: dict = None, make_plot: bool = True) -> dict:
+    """Write summary.json (and plot.png) to ``out_dir``; return the summary."""
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {'scenario': cfg.run.name, 'description': cfg.run.description,
+               **summarise(trace, cfg.motor.pole_period), **(extra or {})}
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
+    if make_plot and trace.n > 1:
+        plot(trace, out / 'plot.png', f'{cfg.run.name}: {cfg.run.description}')
+    return summary

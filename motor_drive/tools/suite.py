@@ -1,0 +1,154 @@
+"""
+motor_drive_suite: run a scenario through the ROS 2 graph, each node its own process.
+
+Starts inverter_sim, ekf_estimator and position_controller with a params file generated
+from the scenario, records every topic to a rosbag2 MCAP bag, shows progress, and writes
+summary.json and plot.png from the bag. Ctrl-C, a node that dies, or the end of the run
+shut every process down (SIGINT, then SIGTERM, then SIGKILL) and close the bag.
+"""
+
+import argparse
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+from motor_drive.core.config import to_dict
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.scenario import DriveConfig, load_scenario
+from motor_drive.tools.scenarios import resolve_scenario
+
+__all__ = ['NODES', 'run_suite', 'main', 'ros_environment']
+
+NODES = ('inverter_sim', 'ekf_estimator', 'position_controller')
+
+
+def ros_environment(domain_id=None) -> dict:
+    """Return the environment for a node process: loopback discovery, own domain id."""
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if domain_id is not None:
+        env['ROS_DOMAIN_ID'] = str(domain_id)
+    elif 'ROS_DOMAIN_ID' not in env:
+        env['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
+    return env
+
+
+def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str, realtime_rate: float) -> None:
+    """Write the nodes' params file (standard ``/**/node: ros__parameters`` form)."""
+    data = {
+        '/**': {'ros__parameters': to_dict(cfg)},
+        '/**/inverter_sim': {'ros__parameters': {'node': {
+            'mode': mode, 'realtime_rate': realtime_rate, 'min_subscribers': 3}}},
+    }
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+
+
+class Processes:
+    """The node processes of a run, each in its own session (ROS_SETUP.md signals)."""
+
+    def __init__(self, out: pathlib.Path, params: pathlib.Path, env: dict) -> None:
+        self.procs = {}
+        for name in NODES:
+            log = open(out / f'{name}.log', 'w')
+            self.procs[name] = subprocess.Popen(
+                [sys.executable, '-m', f'motor_drive.nodes.{name}', '--ros-args',
+                 '--params-file', str(params)],
+                stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+
+    def dead(self):
+        """Return (name, returncode) of a node that exited, or None."""
+        for name, p in self.procs.items():
+            if p.poll() is not None:
+                return name, p.returncode
+        return None
+
+    def stop(self, grace: float = 3.0) -> None:
+        """SIGINT every node, then SIGTERM, then SIGKILL after ``grace`` seconds each."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            alive = [p for p in self.procs.values() if p.poll() is None]
+            if not alive:
+                return
+            for p in alive:
+                try:
+                    os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + grace
+            while time.monotonic() < deadline and any(p.poll() is None for p in alive):
+                time.sleep(0.05)
+
+
+def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = 'lockstep',
+              realtime_rate: float = 1000.0, progress: bool = True, timeout: float = 600.0,
+              make_plot: bool = True) -> dict:
+    """Run ``cfg`` through the graph; return the summary (also written to out/)."""
+    from motor_drive.tools.recorder import record
+    from motor_drive.tools.report import write_report
+    from motor_drive.tools.bag import read_trace
+
+    out.mkdir(parents=True, exist_ok=True)
+    params = out / 'params.yaml'
+    write_params(cfg, params, mode, realtime_rate)
+    env = ros_environment(domain_id)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
+    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    bag = out / 'bag'
+    if bag.exists():
+        shutil.rmtree(bag)      # a re-run replaces the previous run in the same directory
+    result = record(bag, cfg.n_samples, lambda: Processes(out, params, env),
+                    progress=progress, timeout=timeout)
+    trace = read_trace(bag)
+    extra = {'completed': result['completed'], 'stop_reason': result['reason'],
+             'graph_samples_per_s': result['samples_per_s'], 'bag': str(bag),
+             'bag_messages': result['messages'], 'mode': mode,
+             'ros_domain_id': int(env['ROS_DOMAIN_ID'])}
+    if trace.n == 0:
+        import json
+        (out / 'summary.json').write_text(json.dumps(extra, indent=2) + '\n')
+        return extra
+    return write_report(trace, out, cfg, extra, make_plot)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('scenario', nargs='?', default='l_e2',
+                    help='scenario name in config/scenarios/ or a YAML path (default l_e2)')
+    ap.add_argument('--out', type=pathlib.Path, help='output directory (default runs/<name>)')
+    ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: own, per run)')
+    ap.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    ap.add_argument('--realtime-rate', type=float, default=1000.0,
+                    help='samples per wall second in real-time mode')
+    ap.add_argument('--duration', type=float, help='override run.duration (s)')
+    ap.add_argument('--no-plot', action='store_true')
+    args = ap.parse_args(argv)
+    try:
+        path = resolve_scenario(args.scenario)
+        overrides = {'run': {'duration': args.duration}} if args.duration else None
+        cfg = load_scenario(path, overrides)
+    except ConfigError as exc:
+        print(f'motor_drive_suite: {exc}', file=sys.stderr)
+        return 2
+    out = args.out or pathlib.Path('runs') / path.stem
+    from motor_drive.tools.report import format_report
+    summary = run_suite(cfg, out, args.domain_id, args.mode, args.realtime_rate,
+                        make_plot=not args.no_plot)
+    if 'samples' in summary:
+        print(format_report(f'{cfg.run.name} (ROS 2 graph, {args.mode})', summary))
+    print(f'  graph speed {summary["graph_samples_per_s"]:.0f} samples/s; '
+          f'bag {summary["bag"]} ({summary["bag_messages"]} messages); '
+          f'summary {out / "summary.json"}')
+    if not summary['completed']:
+        print(f'motor_drive_suite: run did not complete: {summary["stop_reason"]}',
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

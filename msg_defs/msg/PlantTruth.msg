@@ -1,0 +1,8 @@
+# Simulated plant state at sample k. Evaluation only: no drive algorithm subscribes to it.
+std_msgs/Header header
+uint64 k
+float64[2] i_ab             # [A]
+float64 velocity            # [m/s]
+float64 position            # [m]
+float64 theta_e             # wrapped to [-pi, pi) [rad]
+float64 load_force          # external load force acting on the glider [N]
