@@ -22,6 +22,7 @@ from motor_drive.core.linear_pmsm import LinearPmsmParams
 from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['EkfConfig', 'process_noise', 'initial_covariance', 'jacobian', 'predict_state',
+           'transition',
            'FilterpyEkf', 'FastEkf', 'make_ekf']
 
 # Persson (6.24) optimised covariances over (i_alpha, i_beta, v_p, x_p, F_L) and (6.23) R2;
@@ -47,6 +48,9 @@ class EkfConfig:
         choices=('L', 'D', 'A'), source='digest §4.6', doc='how R1 enters Q'))
     implementation: str = dataclasses.field(default='fast', metadata=spec(
         choices=('fast', 'filterpy'), doc='FastEkf or FilterpyEkf (same numbers)'))
+    discretisation: str = dataclasses.field(default='euler', metadata=spec(
+        choices=('euler', 'zoh'), source='Persson (4.18) = euler',
+        doc='current prediction: explicit Euler, or exact decay + mid-sample EMF angle'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -71,17 +75,50 @@ def initial_covariance(cfg: EkfConfig, T_s: float, position_std: float = 0.0) ->
     return np.diag(p0)
 
 
-def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float) -> list:
-    """Return x + T_s (g(x) + B u), Persson (4.18) with (6.9) and (6.21)."""
+def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float, zoh: bool = False) -> list:
+    """
+    Return x + T_s (g(x) + B u), Persson (4.18) with (6.9) and (6.21).
+
+    With ``zoh`` the two current states use the exact solution over the sample instead:
+    i+ = a i + (1 - a)/R (u + e), a = exp(-T_s R/L), with the EMF e at the mid-sample
+    angle p (x + v T_s/2). Deviation from (4.18), optional: at T_s R/L = 0.35 Euler is
+    8 % off the true decay, and the start-of-sample EMF angle lags by p v T_s/2 (0.9 deg el
+    at 2 m/s); together they are most of the L-S2 error (README).
+    """
     i_a, i_b, v, xp, F = x[0], x[1], x[2], x[3], x[4]
     s = math.sin(mp.p * xp)
     c = math.cos(mp.p * xp)
     L = mp.L
+    dv = T_s * (1.5 * mp.K_m * (i_b * c - i_a * s) - mp.K_f * v - F) / mp.m
+    if zoh:
+        a = math.exp(-T_s * mp.R / L)
+        b = (1.0 - a) / mp.R
+        th = mp.p * (xp + 0.5 * T_s * v)
+        return [a * i_a + b * (u_ab[0] + mp.K_m * v * math.sin(th)),
+                a * i_b + b * (u_ab[1] - mp.K_m * v * math.cos(th)),
+                v + dv, xp + T_s * v, F]
     return [i_a + T_s * (u_ab[0] - mp.R * i_a + mp.K_m * v * s) / L,
             i_b + T_s * (u_ab[1] - mp.R * i_b - mp.K_m * v * c) / L,
-            v + T_s * (1.5 * mp.K_m * (i_b * c - i_a * s) - mp.K_f * v - F) / mp.m,
+            v + dv,
             xp + T_s * v,
             F]
+
+
+def transition(x, mp: LinearPmsmParams, T_s: float, zoh: bool = False) -> list:
+    """Return A_k = I + T_s grad g (4.18); with ``zoh`` the current rows of that map."""
+    G = jacobian(x, mp)
+    A = [[(1.0 if i == j else 0.0) + T_s * G[i][j] for j in range(5)] for i in range(5)]
+    if zoh:
+        v, xp = x[2], x[3]
+        a = math.exp(-T_s * mp.R / mp.L)
+        b = (1.0 - a) / mp.R
+        th = mp.p * (xp + 0.5 * T_s * v)
+        s, c = math.sin(th), math.cos(th)
+        k = mp.K_m * b
+        h = 0.5 * T_s * mp.p
+        A[0] = [a, 0.0, k * (s + v * c * h), k * v * mp.p * c, 0.0]
+        A[1] = [0.0, a, -k * (c - v * s * h), k * v * mp.p * s, 0.0]
+    return A
 
 
 def jacobian(x, mp: LinearPmsmParams) -> list:
@@ -105,6 +142,7 @@ class _EkfBase:
         self.mp = mp
         self.cfg = cfg
         self.T_s = T_s
+        self.zoh = cfg.discretisation == 'zoh'
         self.q_diag = process_noise(cfg, T_s)
         self.nis = 0.0
         self.innovation = (0.0, 0.0)
@@ -150,8 +188,8 @@ class FilterpyEkf(_EkfBase):
 
     def predict(self, u_ab) -> None:
         """Time update to the next sample with the voltage applied over it (V)."""
-        self.kf.F = np.eye(5) + self.T_s * np.array(jacobian(self.kf.x, self.mp))
-        self.kf.x = np.array(predict_state(self.kf.x, u_ab, self.mp, self.T_s))
+        self.kf.F = np.array(transition(self.kf.x, self.mp, self.T_s, self.zoh))
+        self.kf.x = np.array(predict_state(self.kf.x, u_ab, self.mp, self.T_s, self.zoh))
         self.kf.P = self.kf.F @ self.kf.P @ self.kf.F.T + self.kf.Q
 
 
@@ -198,13 +236,10 @@ class FastEkf(_EkfBase):
         self.nis = y0 * (i00 * y0 + i01 * y1) + y1 * (i01 * y0 + i11 * y1)
 
     def predict(self, u_ab) -> None:
-        """Time update P = F P F^T + Q with F = I + T_s grad g, written out for its zeros."""
-        G = jacobian(self.x, self.mp)
+        """Time update P = F P F^T + Q, written out for the zeros of F."""
+        A = transition(self.x, self.mp, self.T_s, self.zoh)
         T = self.T_s
-        f00, f02, f03 = 1.0 + T * G[0][0], T * G[0][2], T * G[0][3]
-        f11, f12, f13 = 1.0 + T * G[1][1], T * G[1][2], T * G[1][3]
-        f20, f21, f22, f23, f24 = (T * G[2][0], T * G[2][1], 1.0 + T * G[2][2], T * G[2][3],
-                                   T * G[2][4])
+        (f00, _, f02, f03, _), (_, f11, f12, f13, _), (f20, f21, f22, f23, f24) = A[:3]
         P0, P1, P2, P3, P4 = self.P
         M = ([f00 * a + f02 * c + f03 * d for a, c, d in zip(P0, P2, P3)],
              [f11 * b + f12 * c + f13 * d for b, c, d in zip(P1, P2, P3)],
@@ -221,7 +256,7 @@ class FastEkf(_EkfBase):
         for i in range(5):
             newP[i][i] += q[i]
         self.P = newP
-        self.x = predict_state(self.x, u_ab, self.mp, self.T_s)
+        self.x = predict_state(self.x, u_ab, self.mp, self.T_s, self.zoh)
 
 
 def make_ekf(mp, cfg: EkfConfig, T_s: float, position: float, position_std: float = 0.0):

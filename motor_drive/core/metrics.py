@@ -6,7 +6,7 @@ import numpy as np
 
 from motor_drive.core.transforms import inverse_clarke
 
-__all__ = ['summarise', 'segment_final_errors']
+__all__ = ['summarise', 'segment_final_errors', 'final_errors_by_reference', 'holding']
 
 MOVING_SPEED = 0.01     # m/s: |v| above which the glider counts as moving
 
@@ -27,6 +27,38 @@ def segment_final_errors(t, x, r) -> list:
             out.append(float(abs(x[e] - r[e])))
         start = e + 1
     return out
+
+
+def final_errors_by_reference(t, x, r) -> dict:
+    """Return {reference in mm: largest final error in mm} over the segments at each level."""
+    change = np.flatnonzero(np.abs(np.diff(r)) > 1e-9)
+    out = {}
+    start = 0
+    for e in list(change) + [len(r) - 1]:
+        if t[e] - t[start] >= 5e-3:
+            key = f'{1e3 * r[e]:.1f}'
+            out[key] = max(out.get(key, 0.0), 1e3 * float(abs(x[e] - r[e])))
+        start = e + 1
+    return out
+
+
+def holding(trace, window: float = 0.02) -> dict:
+    """Return d-current, position spread and error over the last ``window`` s (holding)."""
+    t = trace['t']
+    last = t >= t[-1] - window
+    x = trace['x_true'][last]
+    return {
+        'holding_i_d_a': float(np.mean(trace['i_dq'][last, 0])),
+        'standstill_spread_mm': 1e3 * float(np.ptp(x)),
+        'standstill_error_mm': 1e3 * float(np.max(np.abs(x - trace['x_ref'][last]))),
+        'max_phase_current_step_a': float(np.max(np.abs(np.diff(trace['i_abc_meas'], axis=0)))),
+    }
+
+
+def first_crossing_time(t, y) -> float:
+    """Return the first time y changes sign (s), NaN if it never does."""
+    idx = np.flatnonzero(np.diff(np.sign(y)) != 0)
+    return float(t[idx[0] + 1]) if len(idx) else float('nan')
 
 
 def summarise(trace, pole_period: float) -> dict:
@@ -68,5 +100,9 @@ def summarise(trace, pole_period: float) -> dict:
         'lock_lost_declared': lost_monitor,
         'angle_error_exceeded_90deg_el': lost_truth,
         'output_disabled_samples': int(np.sum(trace['enabled'] == 0)),
+        'final_position_error_by_reference_mm': final_errors_by_reference(t, x, r),
+        'accel_to_decel_switch_s': first_crossing_time(t, trace['i_dq_ref'][:, 1] -
+                                                       np.sign(trace['i_dq_ref'][0, 1]) * 1e-6),
+        **holding(trace),
     }
     return out

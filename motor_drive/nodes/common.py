@@ -1,10 +1,14 @@
 """Node plumbing shared by the suite: spin loop, diagnostics, sample-index checks."""
 
 import os
+import sys
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+
+from motor_drive.core.errors import ConfigError
 
 from motor_drive.nodes.qos import STATUS
 
@@ -68,12 +72,22 @@ def make_executor(context=None):
 
 
 def run(node_cls, args=None) -> None:
-    """Run one node until shutdown (spin_once loop: ROS_SETUP.md 'Known traps')."""
+    """
+    Run one node until shutdown (spin_once loop: ROS_SETUP.md 'Known traps').
+
+    A configuration error ends the process with exit code 2 and a message naming the
+    parameter, before anything is published.
+    """
     check_environment()
     rclpy.init(args=args)
     node = None
     try:
-        node = node_cls()
+        try:
+            node = node_cls()
+        except (ConfigError, ParameterException) as exc:
+            print(f'{node_cls.__name__}: invalid configuration: {exc}', file=sys.stderr)
+            rclpy.try_shutdown()
+            sys.exit(2)
         executor = make_executor()
         executor.add_node(node)
         while rclpy.ok():

@@ -1,0 +1,147 @@
+"""
+motor_drive_sweep: the thesis's multi-run experiments, in-process.
+
+  capture     Persson §6.6.3 (L-S3): EKF initial position error -20..+20 mm on the sensored
+              L-S1 trajectory; capture time and the solution each run converges to.
+  robustness  Persson §6.7.5, Table 6.2 (L-E5): one drive-model parameter at a time scaled
+              against the true plant while running L-E2; the interval of correct motion.
+
+Results go to runs/sweeps/<name>.json and a table on stdout; progress on stderr.
+"""
+
+import argparse
+import dataclasses
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.metrics import summarise
+from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.tools.scenarios import resolve_scenario
+
+__all__ = ['capture_run', 'robustness_correct', 'main', 'TABLE_6_2']
+
+CAPTURE_TOL_DEG = 10.0      # |angle error| below this counts as captured
+
+# Persson Table 6.2 (p. 154): stability interval in % of the initial value
+TABLE_6_2 = {'L': (5, 300), 'R': (10, 150), 'K_m': (80, 115), 'K_f': (1, 170),
+             'm': (70, 130), 'T_s': (100, 105)}
+DOWN = (0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.05, 0.02, 0.01)
+UP = (1.05, 1.1, 1.15, 1.2, 1.3, 1.5, 1.7, 2.0, 2.5, 3.0, 4.0)
+
+
+def _wrap_deg(a):
+    return np.degrees((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def capture_run(cfg, offset: float) -> dict:
+    """Run the L-S3 base with an initial EKF position error (m); classify the outcome."""
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, estimate_offset=offset))
+    tr = run_in_process(cfg)
+    t = tr['t']
+    err_deg = _wrap_deg(tr['theta_hat'] - tr['theta_true'])
+    bad = np.flatnonzero(np.abs(err_deg) >= CAPTURE_TOL_DEG)
+    settled = t[bad[-1] + 1] if len(bad) and bad[-1] + 1 < len(t) else (0.0 if not len(bad)
+                                                                          else math.nan)
+    final_pos_err = float(np.mean(tr['x_hat'][-50:, 3] - tr['x_true'][-50:]))
+    periods = final_pos_err / cfg.motor.pole_period
+    return {'offset_mm': 1e3 * offset, 'offset_deg_el': math.degrees(offset * cfg.motor.p),
+            'settle_time_ms': 1e3 * settled, 'final_offset_mm': 1e3 * final_pos_err,
+            'final_offset_periods': periods,
+            'converged_to_true': abs(final_pos_err) < 0.5e-3 and bool(np.isfinite(settled)),
+            'negative_speed_estimate': bool(np.min(tr['x_hat'][:, 2]) < -0.1)}
+
+
+def robustness_correct(cfg, name: str, factor: float) -> tuple:
+    """Run L-E2 with drive-model parameter ``name`` times ``factor``; return (ok, summary)."""
+    cfg = dataclasses.replace(cfg, model_error=dataclasses.replace(cfg.model_error,
+                                                                   **{name: factor}))
+    s = summarise(run_in_process(cfg), cfg.motor.pole_period)
+    # "correct motion" is undefined in the thesis; digest §6.1 L-E5 proxy: final error
+    # <= 2 mm and |angle error| < 90 deg el throughout (and no declared loss of lock)
+    ok = (s['final_position_error_mm'] <= 2.0 and not s['lock_lost'])
+    return ok, s
+
+
+def sweep_capture(args) -> dict:
+    cfg = load_scenario(resolve_scenario('l_s3'))
+    offsets = np.linspace(-args.range_mm, args.range_mm, args.runs) * 1e-3
+    rows = []
+    for i, off in enumerate(offsets):
+        print(f'\r  capture run {i + 1}/{len(offsets)}', end='', file=sys.stderr, flush=True)
+        rows.append(capture_run(cfg, float(off)))
+    print(file=sys.stderr)
+    print(f'{"offset mm":>10} {"deg el":>8} {"settle ms":>10} {"final mm":>9} {"periods":>8}')
+    for r in rows:
+        print(f'{r["offset_mm"]:10.1f} {r["offset_deg_el"]:8.0f} {r["settle_time_ms"]:10.1f} '
+              f'{r["final_offset_mm"]:9.2f} {r["final_offset_periods"]:8.2f}')
+    good = [r for r in rows if r['converged_to_true']]
+    fast = [r for r in good if r['settle_time_ms'] <= 10.0]
+    res = {'runs': rows,
+           'capture_range_deg_el': [min(r['offset_deg_el'] for r in good),
+                                    max(r['offset_deg_el'] for r in good)] if good else None,
+           'capture_within_10ms_deg_el': [min(r['offset_deg_el'] for r in fast),
+                                          max(r['offset_deg_el'] for r in fast)] if fast else None,
+           'thesis': '+-75 deg el (+-6.7 mm) captured within 10 ms; 3 other solutions beyond'}
+    print(f'captured to the true position: {res["capture_range_deg_el"]} deg el; '
+          f'within 10 ms: {res["capture_within_10ms_deg_el"]} deg el (thesis +-75)')
+    return res
+
+
+def sweep_robustness(args) -> dict:
+    cfg = load_scenario(resolve_scenario('l_e2'))
+    params = args.params or list(TABLE_6_2)
+    res = {}
+    for name in params:
+        lo = hi = 1.0
+        directions = ((UP,) if name == 'T_s' else (DOWN, UP))
+        for grid in directions:
+            for f in grid:
+                print(f'\r  {name}: {100 * f:6.1f} %   ', end='', file=sys.stderr, flush=True)
+                ok, _ = robustness_correct(cfg, name, f)
+                if not ok:
+                    break
+                lo, hi = min(lo, f), max(hi, f)
+        res[name] = {'interval_percent': [100 * lo, 100 * hi],
+                     'thesis_percent': list(TABLE_6_2[name])}
+    print(file=sys.stderr)
+    print(f'{"param":>6} {"this project %":>18} {"thesis Table 6.2 %":>20}')
+    for name, r in res.items():
+        a, b = r['interval_percent']
+        c, d = r['thesis_percent']
+        print(f'{name:>6} {a:8.0f} .. {b:5.0f}   {c:10.0f} .. {d:5.0f}')
+    res['note'] = ('grid: down ' + str(list(DOWN)) + ', up ' + str(list(UP)) +
+                   '; an interval end is the last grid value with correct motion')
+    return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split('\n\n')[1])
+    sub = ap.add_subparsers(dest='sweep', required=True)
+    cap = sub.add_parser('capture', help='L-S3 initial-error capture')
+    cap.add_argument('--runs', type=int, default=21)
+    cap.add_argument('--range-mm', type=float, default=20.0)
+    rob = sub.add_parser('robustness', help='L-E5 Table 6.2 intervals')
+    rob.add_argument('--params', nargs='*', choices=list(TABLE_6_2))
+    ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/sweeps'))
+    args = ap.parse_args(argv)
+    try:
+        res = sweep_capture(args) if args.sweep == 'capture' else sweep_robustness(args)
+    except ConfigError as exc:
+        print(f'motor_drive_sweep: {exc}', file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / f'{args.sweep}.json'
+    path.write_text(json.dumps(res, indent=2) + '\n')
+    print(f'written {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,38 @@
+"""Shared fixtures: thesis motor data, seeded RNG, isolated ROS domains for graph tests."""
+
+import itertools
+import os
+import pathlib
+
+import numpy as np
+import pytest
+
+from motor_drive.core.config import load_yaml
+from motor_drive.core.linear_pmsm import LinearPmsmParams
+
+# Loopback-only discovery for every process a test starts (ROS_SETUP.md, mandatory here).
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config'
+
+# Domain ids 60..99 for tests, offset by the process id so parallel CI runs differ.
+_DOMAINS = itertools.cycle(range(60 + os.getpid() % 10, 100, 1))
+
+
+@pytest.fixture
+def etel() -> LinearPmsmParams:
+    """The ETEL ILD 06-030 of Persson Table 6.1, loaded from config/motors/."""
+    data = load_yaml(CONFIG / 'motors' / 'etel_ild06_030.yaml')['motor']
+    return LinearPmsmParams(**data)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20050101)
+
+
+@pytest.fixture
+def domain_id() -> int:
+    """A ROS_DOMAIN_ID of this test's own."""
+    return next(_DOMAINS)
