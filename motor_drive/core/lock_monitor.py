@@ -19,12 +19,13 @@ class LockMonitorConfig:
     """
     Thresholds of the lock monitor and of the observability flag (Persson §4.10).
 
-    innovation_max: in L-E2 the filtered innovation is 0.08 A rms when locked; runs that
-    lose the angle reach 0.6-2.5 A; drive-model errors that still move correctly (K_m or m
-    off by 20-30 %) reach 0.3-0.45 A. 1.0 A separates the two with margin.
+    innovation_max: in L-E2 the filtered innovation peaks at 0.08 A rms when locked and at
+    0.31-0.35 A under drive-model errors that still move correctly (K_m, m, L, R off by
+    10-80 %); runs that lose the angle (wrong start by 6-16 mm, R off by 20 %) reach
+    0.6-2.5 A. 0.5 A separates the two.
     """
 
-    innovation_max: float = dataclasses.field(default=1.0, metadata=spec(
+    innovation_max: float = dataclasses.field(default=0.5, metadata=spec(
         'A', gt=0.0, le=100.0, doc='limit of the filtered innovation magnitude'))
     innovation_samples: int = dataclasses.field(default=250, metadata=spec(
         'samples', ge=1, le=10 ** 6, doc='time constant of the innovation filter'))

@@ -41,8 +41,14 @@ class Diagnostics:
         self.values.update(values)
         if changed:
             self.publish()
+            # rclpy ties a severity to each call site: one call per level
             log = self.node.get_logger()
-            (log.error if level == ERROR else log.warn if level == WARN else log.info)(message)
+            if level == ERROR:
+                log.error(message)
+            elif level == WARN:
+                log.warning(message)
+            else:
+                log.info(message)
 
     def tick(self, **values) -> None:
         """Count a sample; publish every ``every`` samples."""

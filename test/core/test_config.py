@@ -1,0 +1,85 @@
+"""Configuration: strict YAML loading; every bad value is named with its allowed range."""
+
+import math
+
+import pytest
+
+from motor_drive.core.config import from_dict
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.scenario import DriveConfig, load_scenario
+from motor_drive.tools.scenarios import resolve_scenario, scenario_names
+
+
+def _write(tmp_path, text):
+    p = tmp_path / 'scenario.yaml'
+    p.write_text(text)
+    return p
+
+
+def test_every_shipped_scenario_loads():
+    for name in scenario_names():
+        cfg = load_scenario(resolve_scenario(name))
+        assert cfg.motor.name == 'ETEL ILD 06-030'
+        assert cfg.n_samples > 0
+
+
+def test_malformed_yaml_names_the_file(tmp_path):
+    p = _write(tmp_path, 'run: {duration: 0.1\n')
+    with pytest.raises(ConfigError, match='scenario.yaml: malformed YAML'):
+        load_scenario(p)
+
+
+def test_out_of_range_value_names_key_unit_and_range(tmp_path):
+    p = _write(tmp_path, 'motor: {R: -4.43}\n')
+    with pytest.raises(ConfigError, match=r'motor\.R = -4\.43 ohm: must be > 0\.0'):
+        load_scenario(p)
+
+
+def test_unknown_key_is_rejected(tmp_path):
+    p = _write(tmp_path, 'ekf: {R3: [1, 2]}\n')
+    with pytest.raises(ConfigError, match=r'ekf\.R3: unknown key'):
+        load_scenario(p)
+
+
+def test_wrong_type_and_length(tmp_path):
+    with pytest.raises(ConfigError, match=r'ekf\.R2 has 3 elements: must have 2'):
+        load_scenario(_write(tmp_path, 'ekf: {R2: [1, 2, 3]}\n'))
+    with pytest.raises(ConfigError, match=r'run\.duration = .fast.: expected a number'):
+        load_scenario(_write(tmp_path, 'run: {duration: fast}\n'))
+    with pytest.raises(ConfigError, match=r"ekf\.convention = 'X': must be one of"):
+        load_scenario(_write(tmp_path, 'ekf: {convention: X}\n'))
+
+
+def test_nan_is_rejected(tmp_path):
+    with pytest.raises(ConfigError, match=r'inverter\.u_dc = nan V: must be finite'):
+        load_scenario(_write(tmp_path, 'inverter: {u_dc: .nan}\n'))
+
+
+def test_inconsistent_values_are_rejected(tmp_path):
+    with pytest.raises(ConfigError, match=r'x_max = 0\.01 m must be > x_min = 0\.05 m'):
+        load_scenario(_write(tmp_path, 'motor: {x_min: 0.05, x_max: 0.01}\n'))
+    with pytest.raises(ConfigError, match=r'hold_current = 5\.0 A must be <= i_max = 4\.0'):
+        load_scenario(_write(tmp_path, 'controller: {hold_current: 5.0}\n'))
+    with pytest.raises(ConfigError, match=r'reference\.positions\[1\] = 0\.5 m is outside'):
+        load_scenario(_write(tmp_path, 'reference: {positions: [0.03, 0.5]}\n'))
+    with pytest.raises(ConfigError, match=r'run\.x0 = 0\.3 m is outside the travel'):
+        load_scenario(_write(tmp_path, 'run: {x0: 0.3}\n'))
+
+
+def test_missing_motor_file_is_named(tmp_path):
+    with pytest.raises(ConfigError, match='nonexistent.yaml: cannot read'):
+        load_scenario(_write(tmp_path, 'motor_file: nonexistent.yaml\n'))
+
+
+def test_unknown_scenario_lists_the_known_ones():
+    with pytest.raises(ConfigError, match=r"unknown scenario 'l_x9'; known: \[.*'l_e2'"):
+        resolve_scenario('l_x9')
+
+
+def test_defaults_are_the_thesis_values():
+    cfg = from_dict(DriveConfig, {}, base=DriveConfig())
+    assert (cfg.motor.R, cfg.motor.L, cfg.motor.K_m, cfg.motor.K_f, cfg.motor.m) == \
+        (4.43, 1.0e-3, 7.82, 2.94, 0.768)                       # Persson Table 6.1
+    assert cfg.ekf.R1 == (10.0, 10.0, 1e-7, 1e-6, 10.0) and cfg.ekf.R2 == (100.0, 100.0)
+    assert cfg.inverter.T_s == 80e-6 and cfg.inverter.u_dc == 80.0
+    assert math.isclose(cfg.motor.p, 2 * math.pi / 0.032)

@@ -1,0 +1,65 @@
+"""Helpers for graph tests: node processes on a private domain and a probe node."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import rclpy
+
+from motor_drive.tools.suite import ros_environment
+
+
+def start_node(name: str, domain_id: int, *ros_args: str) -> subprocess.Popen:
+    """Start node ``name`` as its own process (entry point module) with --ros-args."""
+    return subprocess.Popen(
+        [sys.executable, '-m', f'motor_drive.nodes.{name}', '--ros-args', *ros_args],
+        env=ros_environment(domain_id), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        start_new_session=True, text=True)
+
+
+def stop(*procs) -> None:
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+    for p in procs:
+        try:
+            p.communicate(timeout=5)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.communicate()
+
+
+class Probe:
+    """An rclpy node in the test process on the test's domain; records what it receives."""
+
+    def __init__(self, domain_id: int) -> None:
+        os.environ['ROS_DOMAIN_ID'] = str(domain_id)
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node('test_probe', context=self.context)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.received = {}
+
+    def subscribe(self, cls, topic: str, qos) -> None:
+        self.received[topic] = []
+        self.node.create_subscription(cls, topic, self.received[topic].append, qos)
+
+    def publisher(self, cls, topic: str, qos):
+        return self.node.create_publisher(cls, topic, qos)
+
+    def wait_for(self, what: str, predicate, timeout: float = 20.0) -> None:
+        """Spin until ``predicate()``; fail naming ``what`` never happened."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return
+            self.executor.spin_once(timeout_sec=0.05)
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)

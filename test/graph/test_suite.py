@@ -1,0 +1,79 @@
+"""
+The four-process graph end to end: bag, summary, and equality with the in-process run.
+
+One short L-E2 run (0.1 s, 1250 samples) is shared by the tests of this module.
+"""
+
+import dataclasses
+import json
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import numpy as np
+import pytest
+import yaml
+
+from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.tools.bag import read_trace
+from motor_drive.tools.scenarios import resolve_scenario
+from motor_drive.tools.suite import run_suite
+
+pytestmark = pytest.mark.graph
+
+LOOP_TOPICS = ('/measurement', '/plant_truth', '/estimator_state', '/voltage_command',
+               '/dq_currents')
+
+
+@pytest.fixture(scope='module')
+def graph_run(tmp_path_factory):
+    cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.1}})
+    out = tmp_path_factory.mktemp('suite')
+    domain = 50 + __import__('os').getpid() % 10
+    summary = run_suite(cfg, out, domain_id=domain, progress=False, timeout=180)
+    return cfg, out, summary
+
+
+def test_run_completes_with_summary(graph_run):
+    cfg, out, summary = graph_run
+    assert summary['completed'], summary['stop_reason']
+    written = json.loads((out / 'summary.json').read_text())
+    for key in ('final_position_error_mm', 'max_position_error_moving_mm',
+                'angle_error_rms_deg_el', 'angle_error_max_deg_el', 'peak_speed_m_s',
+                'peak_current_a', 'lock_lost'):
+        assert key in written
+    assert written['samples'] == cfg.n_samples
+    assert not written['lock_lost']
+    assert (out / 'plot.png').stat().st_size > 10_000
+
+
+def test_bag_metadata_is_rosbag2_mcap(graph_run):
+    _cfg, out, _summary = graph_run
+    meta = yaml.safe_load((out / 'bag' / 'metadata.yaml').read_text())
+    info = meta['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    assert set(LOOP_TOPICS) <= set(topics)
+
+
+def test_bag_decodes_with_an_independent_reader(graph_run):
+    """The mcap library's own ROS 2 decoder (not rosbags) reads every loop sample back."""
+    cfg, out, _summary = graph_run
+    ks = {t: set() for t in LOOP_TOPICS}
+    with open(out / 'bag' / 'bag.mcap', 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _schema, channel, _message, msg in reader.iter_decoded_messages(topics=LOOP_TOPICS):
+            ks[channel.topic].add(msg.k)
+            if channel.topic == '/estimator_state':
+                assert len(msg.x) == 5 and len(msg.covariance) == 25
+    for topic, got in ks.items():
+        assert got == set(range(cfg.n_samples)), f'{topic}: {len(got)} samples'
+
+
+def test_graph_and_in_process_give_the_same_trajectory(graph_run):
+    """DESIGN.md §3: same scenario and seed -> the same trajectory through DDS and in-process."""
+    cfg, out, _summary = graph_run
+    graph = read_trace(out / 'bag')
+    local = run_in_process(dataclasses.replace(cfg))
+    for name in ('x_true', 'v_true', 'x_hat', 'u_ab', 'i_abc_meas', 'i_dq_ref'):
+        np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
