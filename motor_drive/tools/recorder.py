@@ -12,7 +12,6 @@ import rclpy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from motor_drive.nodes.common import make_executor
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
 from motor_drive.tools.bag import BagWriter
 
@@ -79,7 +78,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     for topic, cls, qos in TOPICS:
         writer.add_topic(topic, _type_name(cls))
         node.create_subscription(cls, topic, make_cb(topic), qos, raw=True)
-    executor = make_executor(context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     procs = None
     completed, reason = False, ''

@@ -39,14 +39,21 @@ def ros_environment(domain_id=None) -> dict:
     return env
 
 
-def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str, realtime_rate: float) -> None:
-    """Write the nodes' params file (standard ``/**/node: ros__parameters`` form)."""
+def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
+                 realtime_rate: float = 1000.0, min_subscribers: int = 3) -> None:
+    """
+    Write the nodes' params file (standard ``/**/node: ros__parameters`` form).
+
+    min_subscribers: measurement subscribers inverter_sim waits for (estimator,
+    controller and the recorder).
+    """
     data = {
         '/**': {'ros__parameters': to_dict(cfg)},
         '/**/inverter_sim': {'ros__parameters': {'node': {
-            'mode': mode, 'realtime_rate': realtime_rate, 'min_subscribers': 3}}},
+            'mode': mode, 'realtime_rate': realtime_rate, 'min_subscribers': min_subscribers}}},
     }
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    path.write_text(f'# Generated from scenario {cfg.run.name} by motor_drive_suite '
+                    f'--write-params.\n' + yaml.safe_dump(data, sort_keys=False))
 
 
 class Processes:
@@ -54,8 +61,10 @@ class Processes:
 
     def __init__(self, out: pathlib.Path, params: pathlib.Path, env: dict) -> None:
         self.procs = {}
+        self.logs = []
         for name in NODES:
             log = open(out / f'{name}.log', 'w')
+            self.logs.append(log)
             self.procs[name] = subprocess.Popen(
                 [sys.executable, '-m', f'motor_drive.nodes.{name}', '--ros-args',
                  '--params-file', str(params)],
@@ -73,7 +82,7 @@ class Processes:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             alive = [p for p in self.procs.values() if p.poll() is None]
             if not alive:
-                return
+                break
             for p in alive:
                 try:
                     os.killpg(p.pid, sig)
@@ -82,6 +91,8 @@ class Processes:
             deadline = time.monotonic() + grace
             while time.monotonic() < deadline and any(p.poll() is None for p in alive):
                 time.sleep(0.05)
+        for log in self.logs:
+            log.close()
 
 
 def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = 'lockstep',
@@ -126,6 +137,8 @@ def main(argv=None) -> int:
                     help='samples per wall second in real-time mode')
     ap.add_argument('--duration', type=float, help='override run.duration (s)')
     ap.add_argument('--no-plot', action='store_true')
+    ap.add_argument('--write-params', type=pathlib.Path, metavar='FILE',
+                    help='only write the nodes\' params file for the scenario and exit')
     args = ap.parse_args(argv)
     try:
         path = resolve_scenario(args.scenario)
@@ -134,6 +147,9 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f'motor_drive_suite: {exc}', file=sys.stderr)
         return 2
+    if args.write_params:
+        write_params(cfg, args.write_params, args.mode, args.realtime_rate, min_subscribers=2)
+        return 0
     out = args.out or pathlib.Path('runs') / path.stem
     from motor_drive.tools.report import format_report
     summary = run_suite(cfg, out, args.domain_id, args.mode, args.realtime_rate,

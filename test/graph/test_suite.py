@@ -29,7 +29,7 @@ def graph_run(tmp_path_factory):
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.1}})
     out = tmp_path_factory.mktemp('suite')
     domain = 50 + __import__('os').getpid() % 10
-    summary = run_suite(cfg, out, domain_id=domain, progress=False, timeout=180)
+    summary = run_suite(cfg, out, domain_id=domain, progress=False, timeout=40)
     return cfg, out, summary
 
 

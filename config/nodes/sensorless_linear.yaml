@@ -1,0 +1,90 @@
+# Generated from scenario L-E2 by motor_drive_suite --write-params.
+/**:
+  ros__parameters:
+    run:
+      name: L-E2
+      description: sensorless multiple steps 30 <-> 80 mm every 0.1 s
+      duration: 0.6
+      seed: 2
+      x0: 0.03
+      estimate_offset: 0.0
+    motor:
+      name: ETEL ILD 06-030
+      R: 4.43
+      L: 0.001
+      K_m: 7.82
+      K_f: 2.94
+      m: 0.768
+      pole_period: 0.032
+      x_min: 0.0
+      x_max: 0.2
+    inverter:
+      T_s: 8.0e-05
+      u_dc: 80.0
+      voltage_margin: 0.95
+      substeps: 4
+    sensor:
+      noise_std: 0.05
+      adc_bits: 12
+      adc_full_scale: 10.0
+      encoder_resolution: 1.0e-05
+    load:
+      constant: 0.0
+      spring_F0: 0.0
+      spring_k: 0.0
+      spring_x0: 0.0
+      viscous: 0.0
+      coulomb: 0.0
+      coulomb_v_eps: 0.001
+    ekf:
+      R1:
+      - 10.0
+      - 10.0
+      - 1.0e-07
+      - 1.0e-06
+      - 10.0
+      R2:
+      - 100.0
+      - 100.0
+      convention: L
+      implementation: fast
+      discretisation: euler
+    monitor:
+      innovation_max: 0.5
+      innovation_samples: 250
+      v_max: 4.0
+      travel_margin: 0.01
+      observable_speed: 0.02
+    controller:
+      Q1:
+      - 62.1
+      - 242000.0
+      Q2: 1.0
+      i_max: 4.0
+      current_bandwidth: 3000.0
+      e_freeze: 8.0
+      hold_current: 1.5
+      hold_window: 0.002
+      feedback: estimate
+    reference:
+      kind: multi_step
+      positions:
+      - 0.03
+      - 0.08
+      t_start: 0.0
+      period: 0.1
+      v_max: 1.0
+      a_max: 20.0
+    model_error:
+      L: 1.0
+      R: 1.0
+      K_m: 1.0
+      K_f: 1.0
+      m: 1.0
+      T_s: 1.0
+/**/inverter_sim:
+  ros__parameters:
+    node:
+      mode: lockstep
+      realtime_rate: 1000.0
+      min_subscribers: 2
