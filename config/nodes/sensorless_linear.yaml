@@ -82,9 +82,11 @@
       K_f: 1.0
       m: 1.0
       T_s: 1.0
+    node:
+      recorder: false
 /**/inverter_sim:
   ros__parameters:
     node:
       mode: lockstep
       realtime_rate: 1000.0
-      min_subscribers: 2
+      autostart: true

@@ -50,11 +50,17 @@ class Diagnostics:
             else:
                 log.info(message)
 
-    def tick(self, **values) -> None:
-        """Count a sample; publish every ``every`` samples."""
-        self.values.update(values)
+    def tick(self, values=None) -> None:
+        """
+        Count a sample; publish every ``every`` samples.
+
+        ``values`` is a callable returning the key/values to report, evaluated only when
+        publishing (formatting every sample would cost the loop time).
+        """
         self._count += 1
         if self._count % self.every == 0:
+            if values is not None:
+                self.values.update(values())
             self.publish()
 
     def publish(self) -> None:

@@ -2,7 +2,9 @@
 Message <-> core record conversion, with the checks of DESIGN.md §7 (NaN/inf, sizes).
 
 Each ``*_from_msg`` raises MessageError naming the topic field; callers disable their
-output and report it, never use the bad value.
+output and report it, never use the bad value. The ``*_to_msg`` functions fill ``msg``
+when given: a node reuses one message per topic (publishing serialises at once), which
+saves the constructor's cost in the per-sample loop.
 """
 
 import math
@@ -39,8 +41,8 @@ def _finite(name: str, values, size: int = None) -> tuple:
     return values
 
 
-def measurement_to_msg(m: MeasurementSample, frame: str) -> Measurement:
-    msg = Measurement()
+def measurement_to_msg(m: MeasurementSample, frame: str, msg=None) -> Measurement:
+    msg = msg or Measurement()
     msg.header.stamp = stamp(m.t)
     msg.header.frame_id = frame
     msg.k, msg.t = m.k, m.t
@@ -64,8 +66,8 @@ def measurement_from_msg(msg: Measurement) -> MeasurementSample:
         encoder_velocity=enc[1], output_enabled=bool(msg.output_enabled))
 
 
-def truth_to_msg(tr, t: float, frame: str) -> PlantTruth:
-    msg = PlantTruth()
+def truth_to_msg(tr, t: float, frame: str, msg=None) -> PlantTruth:
+    msg = msg or PlantTruth()
     msg.header.stamp = stamp(t)
     msg.header.frame_id = frame
     msg.k = tr.k
@@ -75,8 +77,8 @@ def truth_to_msg(tr, t: float, frame: str) -> PlantTruth:
     return msg
 
 
-def estimate_to_msg(e: EstimateSample, t: float, frame: str) -> EstimatorState:
-    msg = EstimatorState()
+def estimate_to_msg(e: EstimateSample, t: float, frame: str, msg=None) -> EstimatorState:
+    msg = msg or EstimatorState()
     msg.header.stamp = stamp(t)
     msg.header.frame_id = frame
     msg.k = e.k
@@ -104,8 +106,9 @@ def estimate_from_msg(msg: EstimatorState) -> EstimateSample:
                           observable=msg.observable, status=status, fault=fault)
 
 
-def command_to_msgs(c: CommandSample, t: float, frame: str, source: str) -> tuple:
-    cmd = VoltageCommand()
+def command_to_msgs(c: CommandSample, t: float, frame: str, source: str,
+                    msgs=(None, None)) -> tuple:
+    cmd = msgs[0] or VoltageCommand()
     cmd.header.stamp = stamp(t)
     cmd.header.frame_id = frame
     cmd.k = c.k
@@ -113,7 +116,7 @@ def command_to_msgs(c: CommandSample, t: float, frame: str, source: str) -> tupl
     cmd.enabled = c.enabled
     cmd.source = source
     cmd.fault = c.fault
-    dq = DqCurrents()
+    dq = msgs[1] or DqCurrents()
     dq.header = cmd.header
     dq.k = c.k
     dq.theta_e, dq.i_d, dq.i_q = c.theta_e, c.i_d, c.i_q

@@ -34,6 +34,8 @@ class EkfEstimatorSettings:
     diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
         'samples', ge=1, le=10 ** 9))
     frame_id: str = 'motor'
+    recorder: bool = dataclasses.field(default=False, metadata=spec(
+        doc='before the first estimate, wait for a recorder to match estimator_state'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -51,6 +53,7 @@ class EkfEstimatorNode(Node):
                                         cfg.run.x0 + cfg.run.estimate_offset)
         self.last_k = None
         self.last_msg = None          # answer to a re-sent measurement
+        self._msg = EstimatorState()  # reused every sample
         self.fault = ''
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.pub_state = self.create_publisher(EstimatorState, 'estimator_state', LOCKSTEP)
@@ -83,6 +86,9 @@ class EkfEstimatorNode(Node):
             self.publish_lost(int(msg.k))
             self.last_k = int(msg.k)
             return
+        if (self.last_k is None and self.pub_state.get_subscription_count()
+                < 1 + self.settings.recorder):
+            return        # readers not matched yet: the inverter re-sends this sample
         if meas.k == self.last_k and self.last_msg is not None:
             self.pub_state.publish(self.last_msg)     # the inverter re-sent sample k
             return
@@ -100,11 +106,11 @@ class EkfEstimatorNode(Node):
         elif est.fault and self.diag.level == OK:
             self.diag.set(ERROR, f'lock lost: {est.fault}')
         frame = self.settings.frame_id
-        self.last_msg = conv.estimate_to_msg(est, meas.t, frame)
+        self.last_msg = conv.estimate_to_msg(est, meas.t, frame, self._msg)
         self.pub_state.publish(self.last_msg)
         self.estimator.predict(meas)      # after publishing: off the loop's critical path
-        self.diag.tick(k=meas.k, nis=f'{est.nis:.3g}',
-                       innovation_rms=f'{self.estimator.monitor.innovation_rms:.3g}')
+        self.diag.tick(lambda: {'k': meas.k, 'nis': f'{est.nis:.3g}', 'innovation_rms':
+                                f'{self.estimator.monitor.innovation_rms:.3g}'})
         if meas.k % self.settings.joint_state_every == 0:
             js = JointState()
             js.header.stamp = conv.stamp(meas.t)

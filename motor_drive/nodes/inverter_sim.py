@@ -34,6 +34,8 @@ class InverterSimSettings:
     realtime_rate: float = dataclasses.field(default=1000.0, metadata=spec(
         'samples/s', gt=0.0, le=1e5, doc='wall-clock sample rate in real-time mode'))
     autostart: bool = True
+    recorder: bool = dataclasses.field(default=False, metadata=spec(
+        doc='also wait for a recorder to be matched to every loop topic before sample 0'))
     min_subscribers: int = dataclasses.field(default=2, metadata=spec(
         '', ge=0, le=100, doc='measurement subscribers to wait for before sample 0'))
     command_timeout: float = dataclasses.field(default=2.0, metadata=spec(
@@ -67,6 +69,8 @@ class InverterSimNode(Node):
         self._resent_at = 0.0
         self.resends = 0
         self._pending = None          # real-time mode: latest command for the current k
+        self.loop_closed = False      # real-time mode free-runs once command 0 came back
+        self._start_requested = False
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.pub_meas = self.create_publisher(Measurement, 'measurement', LOCKSTEP)
         self.pub_truth = self.create_publisher(PlantTruth, 'plant_truth', LOCKSTEP)
@@ -83,12 +87,23 @@ class InverterSimNode(Node):
     # --- start-up ---------------------------------------------------------------------
     def on_start(self, _request, response):
         response.success = self.start()
-        response.message = 'started' if response.success else 'already started'
+        response.message = ('started' if self.running else 'starting once readers match'
+                            if response.success else 'already started')
         return response
+
+    def readers_matched(self) -> bool:
+        """True once this node's loop publishers are matched to their readers (writer side)."""
+        s = self.settings
+        return (self.pub_meas.get_subscription_count() >= s.min_subscribers + s.recorder
+                and self.pub_truth.get_subscription_count() >= s.recorder
+                and self.count_publishers('voltage_command') >= 1)
 
     def start(self) -> bool:
         if self.running or self.finished:
             return False
+        if not self.readers_matched():
+            self._start_requested = True          # the watchdog starts once they are
+            return True
         self.running = True
         self.diag.set(OK, f'running ({self.settings.mode})')
         self.publish_sample()
@@ -96,12 +111,12 @@ class InverterSimNode(Node):
 
     def watchdog(self) -> None:
         s = self.settings
-        if not self.running and not self.finished and s.autostart:
-            if (self.pub_meas.get_subscription_count() >= s.min_subscribers
-                    and (s.mode == 'realtime' or self.count_publishers('voltage_command'))):
+        if not self.running and not self.finished:
+            if (s.autostart or self._start_requested) and self.readers_matched():
                 self.start()
             return
-        if not (self.running and s.mode == 'lockstep' and self._waiting_since is not None):
+        waiting = s.mode == 'lockstep' or not self.loop_closed
+        if not (self.running and waiting and self._waiting_since is not None):
             return
         now = time.monotonic()
         if now - self._resent_at > RESEND_PERIOD and now - self._waiting_since > RESEND_PERIOD:
@@ -119,8 +134,9 @@ class InverterSimNode(Node):
         meas = self.plant.measure()
         frame = self.settings.frame_id
         self._waiting_since = time.monotonic()
-        msgs = (conv.measurement_to_msg(meas, frame),
-                conv.truth_to_msg(self.plant.truth(), meas.t, frame))
+        reuse = self._last_msgs or (None, None)
+        msgs = (conv.measurement_to_msg(meas, frame, reuse[0]),
+                conv.truth_to_msg(self.plant.truth(), meas.t, frame, reuse[1]))
         self.pub_meas.publish(msgs[0])          # the loop's message first
         self.pub_truth.publish(msgs[1])
         self._last_msgs = msgs
@@ -142,12 +158,13 @@ class InverterSimNode(Node):
             self.diag.set(WARN, f'output disabled by {msg.source}: {fault}')
         if self.settings.mode == 'realtime':
             self._pending = (u_ab, enabled)
+            self.loop_closed = True
             return
         self.plant.apply(u_ab, enabled)
         self.step()
 
     def realtime_tick(self) -> None:
-        if not self.running:
+        if not (self.running and self.loop_closed):
             return
         if self._pending is None:
             self.missed_deadlines += 1       # the last command stays held
@@ -158,13 +175,14 @@ class InverterSimNode(Node):
 
     def step(self) -> None:
         self.plant.advance()
-        self.diag.tick(k=self.plant.k, missed_deadlines=self.missed_deadlines, resends=self.resends,
-                       voltage_limited=self.plant.voltage_limited)
+        self.diag.tick(lambda: {'k': self.plant.k, 'missed_deadlines': self.missed_deadlines,
+                                'resends': self.resends,
+                                'voltage_limited': self.plant.voltage_limited})
         if self.plant.k >= self.n_samples:
             self.running = False
             self.finished = True
-            self.diag.set(OK, f'finished: {self.n_samples} samples',
-                          missed_deadlines=self.missed_deadlines)
+            self.diag.set(OK, f'finished: {self.n_samples} samples', k=self.plant.k,
+                          missed_deadlines=self.missed_deadlines, resends=self.resends)
             return
         self.publish_sample()
 

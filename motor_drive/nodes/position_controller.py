@@ -38,6 +38,8 @@ class PositionControllerSettings:
     diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
         'samples', ge=1, le=10 ** 9))
     frame_id: str = 'motor'
+    recorder: bool = dataclasses.field(default=False, metadata=spec(
+        doc='before the first command, wait for a recorder to match the outputs'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -96,8 +98,13 @@ class PositionControllerNode(Node):
         except conv.MessageError as exc:
             self.fail(int(msg.k), f'bad measurement: {exc}')
             return
+        rec = self.settings.recorder
+        if self.last_k < 0 and (self.pub_cmd.get_subscription_count() < 1 + rec
+                                or self.pub_dq.get_subscription_count() < rec):
+            return        # readers not matched yet: the inverter re-sends this sample
         if meas.k == self.last_k and self.last_msgs is not None:
             self.pub_cmd.publish(self.last_msgs[0])   # the inverter re-sent sample k
+            self.pub_dq.publish(self.last_msgs[1])
             return
         if meas.k < self.last_k:
             self.diag.set(WARN, f'stale measurement k={meas.k}: ignored')
@@ -133,13 +140,15 @@ class PositionControllerNode(Node):
     def publish(self, cmd, t: float) -> None:
         self.last_k = cmd.k
         frame = self.settings.frame_id
-        msg, dq = conv.command_to_msgs(cmd, t, frame, self.get_name())
+        msg, dq = conv.command_to_msgs(cmd, t, frame, self.get_name(),
+                                       self.last_msgs or (None, None))
         self.pub_cmd.publish(msg)       # the loop's message first
         self.pub_dq.publish(dq)
         self.last_msgs = (msg, dq)
-        for k in [k for k in self.est if k <= cmd.k]:
-            del self.est[k]
-        self.diag.tick(k=cmd.k, enabled=cmd.enabled)
+        if self.est:
+            for k in [k for k in self.est if k <= cmd.k]:
+                del self.est[k]
+        self.diag.tick(lambda: {'k': cmd.k, 'enabled': cmd.enabled})
 
     def fail(self, k: int, reason: str) -> None:
         self.controller.trip(reason)

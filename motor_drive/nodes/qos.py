@@ -10,8 +10,9 @@ __all__ = ['LOCKSTEP', 'STATUS', 'RESEND_PERIOD']
 LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
-# Diagnostics, joint states, clock: ordinary reliable, volatile.
-STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+# Diagnostics, joint states, clock: reliable, volatile, deep enough (1000 messages = 10,000
+# samples of /clock) that a busy recorder is not overrun.
+STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                     reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
 

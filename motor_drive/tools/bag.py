@@ -13,7 +13,7 @@ from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 from motor_drive.core.trace import Trace
 
-__all__ = ['typestore', 'BagWriter', 'read_trace', 'MSG_DIRS']
+__all__ = ['typestore', 'BagWriter', 'read_trace', 'read_diagnostics', 'MSG_DIRS']
 
 
 def _msg_dirs() -> list:
@@ -108,3 +108,15 @@ def read_trace(path, namespace: str = '') -> Trace:
     trace.n = len(ks)
     trace.ks = np.array(ks)
     return trace
+
+
+def read_diagnostics(path) -> dict:
+    """Return {status name: (level, message, {key: value})} of the last /diagnostics of each."""
+    ts = typestore()
+    out = {}
+    with Reader(pathlib.Path(path)) as reader:
+        conns = [c for c in reader.connections if c.topic == '/diagnostics']
+        for conn, _t, raw in reader.messages(connections=conns):
+            for st in ts.deserialize_cdr(raw, conn.msgtype).status:
+                out[st.name] = (int(st.level), st.message, {kv.key: kv.value for kv in st.values})
+    return out

@@ -1,5 +1,6 @@
 """Record the suite's topics to a bag while the node processes run; watch progress and health."""
 
+import os
 import signal
 import struct
 import sys
@@ -11,6 +12,7 @@ from motor_drive_msgs.msg import (DqCurrents, EstimatorState, Measurement, Plant
 import rclpy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
 from motor_drive.tools.bag import BagWriter
@@ -53,6 +55,9 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     """
     Subscribe to every topic, start the nodes, record until command n-1 arrives.
 
+    The nodes come up with inverter_sim waiting; its ``~/start`` is called once every loop
+    topic's publisher is matched to the recorder, so the bag misses no sample.
+
     Returns {'completed', 'reason', 'samples_per_s', 'messages'}. The bag is closed in
     every case (end of run, dead node, timeout, Ctrl-C), so what was recorded stays readable.
     """
@@ -71,13 +76,18 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
                 last_k[topic] = sample_index(data)
             if topic == '/voltage_command':
                 state['k'] = last_k[topic]
-                if state['t_first'] is None:
-                    state['t_first'] = time.monotonic()
+            elif topic == '/measurement' and state['t_first'] is None:
+                state['t_first'] = time.monotonic()
         return cb
 
+    loop_subs = []
     for topic, cls, qos in TOPICS:
         writer.add_topic(topic, _type_name(cls))
-        node.create_subscription(cls, topic, make_cb(topic), qos, raw=True)
+        sub = node.create_subscription(cls, topic, make_cb(topic), qos, raw=True)
+        if qos is LOCKSTEP:
+            loop_subs.append(sub)
+    start = node.create_client(Trigger, '/inverter_sim/start')
+    start_future = None
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     procs = None
@@ -86,9 +96,16 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     t_print = 0.0
     try:
         procs = start_processes()
+        # The loop is latency-bound on 2 cores: let the nodes run first; the recorder's
+        # keep-all queues let it catch up while the loop waits (nothing is dropped).
+        os.nice(10)
         while True:
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
+            # start the run only once every loop topic's publisher is matched to the recorder
+            if (start_future is None and start.service_is_ready()
+                    and all(s.get_publisher_count() >= 1 for s in loop_subs)):
+                start_future = start.call_async(Trigger.Request())
             if state['k'] >= n_samples - 1:
                 completed, reason = True, 'finished'
                 break
@@ -131,6 +148,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
 
 
 def _rate(state, now) -> float:
+    """Samples per wall second since the first measurement arrived."""
     if state['t_first'] is None or now <= state['t_first']:
         return 0.0
-    return state['k'] / (now - state['t_first'])
+    return (state['k'] + 1) / (now - state['t_first'])

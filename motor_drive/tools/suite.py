@@ -40,17 +40,18 @@ def ros_environment(domain_id=None) -> dict:
 
 
 def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
-                 realtime_rate: float = 1000.0, min_subscribers: int = 3) -> None:
+                 realtime_rate: float = 1000.0, autostart: bool = False) -> None:
     """
     Write the nodes' params file (standard ``/**/node: ros__parameters`` form).
 
-    min_subscribers: measurement subscribers inverter_sim waits for (estimator,
-    controller and the recorder).
+    autostart: inverter_sim starts by itself once estimator and controller are there
+    (for ros2 launch); otherwise the suite starts it through ``~/start`` and every node
+    also waits for the suite's recorder to be matched before its first output.
     """
     data = {
-        '/**': {'ros__parameters': to_dict(cfg)},
+        '/**': {'ros__parameters': {**to_dict(cfg), 'node': {'recorder': not autostart}}},
         '/**/inverter_sim': {'ros__parameters': {'node': {
-            'mode': mode, 'realtime_rate': realtime_rate, 'min_subscribers': min_subscribers}}},
+            'mode': mode, 'realtime_rate': realtime_rate, 'autostart': autostart}}},
     }
     path.write_text(f'# Generated from scenario {cfg.run.name} by motor_drive_suite '
                     f'--write-params.\n' + yaml.safe_dump(data, sort_keys=False))
@@ -101,7 +102,7 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     """Run ``cfg`` through the graph; return the summary (also written to out/)."""
     from motor_drive.tools.recorder import record
     from motor_drive.tools.report import write_report
-    from motor_drive.tools.bag import read_trace
+    from motor_drive.tools.bag import read_diagnostics, read_trace
 
     out.mkdir(parents=True, exist_ok=True)
     params = out / 'params.yaml'
@@ -115,7 +116,10 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     result = record(bag, cfg.n_samples, lambda: Processes(out, params, env),
                     progress=progress, timeout=timeout)
     trace = read_trace(bag)
+    inverter = read_diagnostics(bag).get('/inverter_sim', (0, '', {}))[2]
     extra = {'completed': result['completed'], 'stop_reason': result['reason'],
+             'missed_deadlines': int(inverter.get('missed_deadlines', 0)),
+             'resends': int(inverter.get('resends', 0)),
              'graph_samples_per_s': result['samples_per_s'], 'bag': str(bag),
              'bag_messages': result['messages'], 'mode': mode,
              'ros_domain_id': int(env['ROS_DOMAIN_ID'])}
@@ -148,7 +152,7 @@ def main(argv=None) -> int:
         print(f'motor_drive_suite: {exc}', file=sys.stderr)
         return 2
     if args.write_params:
-        write_params(cfg, args.write_params, args.mode, args.realtime_rate, min_subscribers=2)
+        write_params(cfg, args.write_params, args.mode, args.realtime_rate, autostart=True)
         return 0
     out = args.out or pathlib.Path('runs') / path.stem
     from motor_drive.tools.report import format_report
