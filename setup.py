@@ -31,6 +31,7 @@ setup(
             'inverter_sim = motor_drive.nodes.inverter_sim:main',
             'ekf_estimator = motor_drive.nodes.ekf_estimator:main',
             'position_controller = motor_drive.nodes.position_controller:main',
+            'drive_composed = motor_drive.nodes.composed:main',
             'motor_drive_suite = motor_drive.tools.suite:main',
             'motor_drive_scenario = motor_drive.tools.run_scenario:main',
             'motor_drive_sweep = motor_drive.tools.sweep:main',

@@ -23,7 +23,7 @@ from motor_drive.core.profiles import make_profile
 from motor_drive.core.scenario import DriveConfig
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
-from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.params import declare_config, read_config
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
 
 __all__ = ['PositionControllerNode', 'PositionControllerSettings', 'main']
@@ -50,7 +50,9 @@ class PositionControllerNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('position_controller', **kwargs)
-        self.cfg = declare_config(self, DriveConfig, DriveConfig())
+        # gains, limits and the reference profile may be re-tuned at run time
+        self.cfg = declare_config(self, DriveConfig, DriveConfig(),
+                                  writable=('controller.', 'reference.'))
         self.settings = declare_config(self, PositionControllerSettings,
                                        PositionControllerSettings(), prefix='node.')
         cfg = self.cfg
@@ -74,8 +76,21 @@ class PositionControllerNode(Node):
                                  STATUS)
         self.create_service(Trigger, '~/clear_fault', self.on_clear_fault)
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.add_post_set_parameters_callback(self.on_parameters_set)
         self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, K_q = '
                       f'[{self.controller.core.K_q[0]:.1f}, {self.controller.core.K_q[1]:.1f}])')
+
+    def on_parameters_set(self, _params) -> None:
+        """Rebuild controller and profile from the (already validated) new values."""
+        self.cfg = read_config(self, DriveConfig, DriveConfig())
+        fault = self.controller.fault
+        self.controller = DriveController(self.cfg.drive_model, self.cfg.controller,
+                                          self.cfg.drive_T_s, self.cfg.inverter.u_max)
+        self.controller.fault = fault
+        self.reference = make_profile(self.cfg.reference)
+        self.diag.set(self.diag.level, f're-tuned: i_max {self.cfg.controller.i_max} A, '
+                      f'K_q = [{self.controller.core.K_q[0]:.1f}, '
+                      f'{self.controller.core.K_q[1]:.1f}]')
 
     def on_clear_fault(self, _request, response):
         self.controller.clear()

@@ -3,8 +3,9 @@ motor_drive_benchmark: speed figures (never asserted in tests; this machine is n
 
 Prints: EKF microseconds per step (filterpy path and fast path, and their ratio); the
 in-process simulation speed of L-E2 with EKF and controller in the loop (simulated seconds
-per wall second); lock-step samples per second of the four-process ROS 2 graph (inverter,
-estimator, controller, recorder). Each figure is the median of ``--repeat`` runs.
+per wall second); lock-step samples per second of the ROS 2 graph recording every topic,
+with each drive node in its own process (the default shape) and with the three composed
+in one process. Each figure is the median of ``--repeat`` runs.
 """
 
 import argparse
@@ -49,13 +50,13 @@ def in_process_speed(duration: float = 0.6) -> float:
     return duration / (time.perf_counter() - t0)
 
 
-def graph_speed(duration: float, domain_id: int) -> float:
-    """Return lock-step samples/s of L-E2 through the four-process graph."""
+def graph_speed(duration: float, domain_id: int, composed: bool = False) -> float:
+    """Return lock-step samples/s of L-E2 through the graph (recording every topic)."""
     from motor_drive.tools.suite import run_suite
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': duration}})
     with tempfile.TemporaryDirectory() as tmp:
         s = run_suite(cfg, pathlib.Path(tmp), domain_id=domain_id, progress=False,
-                      make_plot=False)
+                      make_plot=False, composed=composed)
     if not s['completed']:
         raise RuntimeError(f'graph run failed: {s["stop_reason"]}')
     return s['graph_samples_per_s']
@@ -81,16 +82,20 @@ def main(argv=None) -> int:
           f'{fig["in_process_realtime_factor"]:.2f} x real time '
           f'(target >= {TARGET_REALTIME}: x{fig["in_process_realtime_factor"] / TARGET_REALTIME:.2f})')
     if not args.no_graph:
-        runs = []
-        for i in range(args.repeat):
-            print(f'  graph run {i + 1}/{args.repeat} ...', file=sys.stderr, flush=True)
-            runs.append(graph_speed(args.graph_duration, args.domain_id))
-        fig['graph_samples_per_s'] = med(runs)
-        fig['graph_samples_per_s_runs'] = runs
-        print(f'ROS 2 graph, 4 processes, lock-step L-E2: {fig["graph_samples_per_s"]:.0f} '
-              f'samples/s (runs {", ".join(f"{r:.0f}" for r in runs)}; '
-              f'target >= {TARGET_GRAPH:.0f}: x{fig["graph_samples_per_s"] / TARGET_GRAPH:.2f}; '
-              f'real time at 12.5 kHz: x{fig["graph_samples_per_s"] / 12500:.3f})')
+        for key, composed, text in (
+                ('graph_samples_per_s', False, 'one process per node + recorder'),
+                ('graph_composed_samples_per_s', True, 'drive nodes in one process + recorder')):
+            runs = []
+            for i in range(args.repeat):
+                print(f'  graph run {i + 1}/{args.repeat} ({text}) ...', file=sys.stderr,
+                      flush=True)
+                runs.append(graph_speed(args.graph_duration, args.domain_id, composed))
+            fig[key] = med(runs)
+            fig[key + '_runs'] = runs
+            print(f'ROS 2 graph, lock-step L-E2, {text}: {fig[key]:.0f} samples/s '
+                  f'(runs {", ".join(f"{r:.0f}" for r in runs)}; target >= '
+                  f'{TARGET_GRAPH:.0f}: x{fig[key] / TARGET_GRAPH:.2f}; '
+                  f'real time at 12.5 kHz: x{fig[key] / 12500:.3f})')
     if args.json:
         args.json.write_text(json.dumps(fig, indent=2) + '\n')
     return 0

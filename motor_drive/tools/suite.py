@@ -60,10 +60,11 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
 class Processes:
     """The node processes of a run, each in its own session (ROS_SETUP.md signals)."""
 
-    def __init__(self, out: pathlib.Path, params: pathlib.Path, env: dict) -> None:
+    def __init__(self, out: pathlib.Path, params: pathlib.Path, env: dict,
+                 composed: bool = False) -> None:
         self.procs = {}
         self.logs = []
-        for name in NODES:
+        for name in (('composed',) if composed else NODES):
             log = open(out / f'{name}.log', 'w')
             self.logs.append(log)
             self.procs[name] = subprocess.Popen(
@@ -98,8 +99,13 @@ class Processes:
 
 def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = 'lockstep',
               realtime_rate: float = 1000.0, progress: bool = True, timeout: float = 600.0,
-              make_plot: bool = True) -> dict:
-    """Run ``cfg`` through the graph; return the summary (also written to out/)."""
+              make_plot: bool = True, composed: bool = False) -> dict:
+    """
+    Run ``cfg`` through the graph; return the summary (also written to out/).
+
+    composed: the three drive nodes share one process (``motor_drive.nodes.composed``);
+    otherwise each is its own process (the default shape).
+    """
     from motor_drive.tools.recorder import record
     from motor_drive.tools.report import write_report
     from motor_drive.tools.bag import read_diagnostics, read_trace
@@ -113,7 +119,7 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     bag = out / 'bag'
     if bag.exists():
         shutil.rmtree(bag)      # a re-run replaces the previous run in the same directory
-    result = record(bag, cfg.n_samples, lambda: Processes(out, params, env),
+    result = record(bag, cfg.n_samples, lambda: Processes(out, params, env, composed),
                     progress=progress, timeout=timeout)
     trace = read_trace(bag)
     inverter = read_diagnostics(bag).get('/inverter_sim', (0, '', {}))[2]
@@ -121,7 +127,7 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
              'missed_deadlines': int(inverter.get('missed_deadlines', 0)),
              'resends': int(inverter.get('resends', 0)),
              'graph_samples_per_s': result['samples_per_s'], 'bag': str(bag),
-             'bag_messages': result['messages'], 'mode': mode,
+             'bag_messages': result['messages'], 'mode': mode, 'composed': composed,
              'ros_domain_id': int(env['ROS_DOMAIN_ID'])}
     if trace.n == 0:
         import json
@@ -140,6 +146,8 @@ def main(argv=None) -> int:
     ap.add_argument('--realtime-rate', type=float, default=1000.0,
                     help='samples per wall second in real-time mode')
     ap.add_argument('--duration', type=float, help='override run.duration (s)')
+    ap.add_argument('--composed', action='store_true',
+                    help='run the three drive nodes in one process (faster; same topics)')
     ap.add_argument('--no-plot', action='store_true')
     ap.add_argument('--write-params', type=pathlib.Path, metavar='FILE',
                     help='only write the nodes\' params file for the scenario and exit')
@@ -157,9 +165,10 @@ def main(argv=None) -> int:
     out = args.out or pathlib.Path('runs') / path.stem
     from motor_drive.tools.report import format_report
     summary = run_suite(cfg, out, args.domain_id, args.mode, args.realtime_rate,
-                        make_plot=not args.no_plot)
+                        make_plot=not args.no_plot, composed=args.composed)
+    shape = 'one process' if args.composed else 'one process per node'
     if 'samples' in summary:
-        print(format_report(f'{cfg.run.name} (ROS 2 graph, {args.mode})', summary))
+        print(format_report(f'{cfg.run.name} (ROS 2 graph, {args.mode}, {shape})', summary))
     print(f'  graph speed {summary["graph_samples_per_s"]:.0f} samples/s; '
           f'bag {summary["bag"]} ({summary["bag_messages"]} messages); '
           f'summary {out / "summary.json"}')

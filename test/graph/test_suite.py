@@ -77,3 +77,16 @@ def test_graph_and_in_process_give_the_same_trajectory(graph_run):
     for name in ('x_true', 'v_true', 'x_hat', 'u_ab', 'i_abc_meas', 'i_dq_ref'):
         np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
                                    err_msg=name)
+
+
+def test_composed_nodes_give_the_same_trajectory(tmp_path):
+    """The three drive nodes in one process (DESIGN.md §4 composition): the same numbers."""
+    cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.05}})
+    domain = 40 + __import__('os').getpid() % 10
+    summary = run_suite(cfg, tmp_path, domain_id=domain, progress=False, timeout=40,
+                        make_plot=False, composed=True)
+    assert summary['completed'], summary['stop_reason']
+    graph = read_trace(tmp_path / 'bag')
+    local = run_in_process(cfg)
+    np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(graph['x_true'], local['x_true'], rtol=0, atol=1e-12)
