@@ -8,7 +8,7 @@ and R2 (measurement) are filterpy's Q and R.
 
 Two implementations give the same numbers (test_ekf.py checks it over a whole run):
 ``FilterpyEkf`` on filterpy's ExtendedKalmanFilter (the reference) and ``FastEkf``,
-unrolled in plain Python floats for the in-process simulator, about 4x faster.
+written out in plain Python floats for the in-process simulator, about 2x faster.
 """
 
 import dataclasses

@@ -12,8 +12,9 @@ import math
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.motor_model import MotorModel
 
-__all__ = ['LinearPmsmParams', 'derivatives', 'MotorModel', 'LinearPmsm']
+__all__ = ['LinearPmsmParams', 'derivatives', 'LinearPmsm']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,28 +76,6 @@ def derivatives(i_alpha: float, i_beta: float, v_p: float, x_p: float, u_alpha: 
     # Persson (6.9): force = 3/2 K_m (i_beta cos - i_alpha sin), the amplitude-invariant 3/2.
     dv_p = (1.5 * mp.K_m * (i_beta * c - i_alpha * s) - mp.K_f * v_p - F_L) / mp.m
     return di_alpha, di_beta, dv_p, v_p
-
-
-class MotorModel:
-    """
-    Interface a motor model offers to the plant and to the drive.
-
-    The hybrid stepper and rotary PMSMs plug in here with their own state derivative;
-    the plant integrates it, the drive only needs the angle map.
-    """
-
-    n_states = 4
-
-    def derivatives(self, x: tuple, u_ab: tuple, load: float) -> tuple:
-        """Return dx/dt."""
-        raise NotImplementedError
-
-    def theta_e(self, position: float) -> float:
-        """Return the electrical angle (rad) of a mechanical position."""
-        raise NotImplementedError
-
-    def clamp(self, x: list) -> None:
-        """Apply end stops to state ``x`` in place."""
 
 
 class LinearPmsm(MotorModel):

@@ -4,41 +4,31 @@ import math
 
 import numpy as np
 
-from motor_drive.core.transforms import inverse_clarke
+from motor_drive.core.transforms import inverse_clarke, wrap_angle
 
 __all__ = ['summarise', 'segment_final_errors', 'final_errors_by_reference', 'holding']
 
 MOVING_SPEED = 0.01     # m/s: |v| above which the glider counts as moving
 
 
-def _wrap(a):
-    return (a + np.pi) % (2 * np.pi) - np.pi
+def segment_ends(t, r) -> list:
+    """Return the last sample of each constant-reference segment lasting >= 5 ms."""
+    ends = list(np.flatnonzero(np.abs(np.diff(r)) > 1e-9)) + [len(r) - 1]
+    starts = [0] + [e + 1 for e in ends[:-1]]
+    return [e for s, e in zip(starts, ends) if t[e] - t[s] >= 5e-3]
 
 
 def segment_final_errors(t, x, r) -> list:
-    """Return |x - r| (m) at the end of each constant-reference segment and at the end."""
-    change = np.flatnonzero(np.abs(np.diff(r)) > 1e-9)
-    ends = list(change) + [len(r) - 1]
-    # a segment that starts at t = 0 with x = r is no step; skip segments under 5 ms
-    out = []
-    start = 0
-    for e in ends:
-        if t[e] - t[start] >= 5e-3:
-            out.append(float(abs(x[e] - r[e])))
-        start = e + 1
-    return out
+    """Return |x - r| (m) at the end of each constant-reference segment."""
+    return [float(abs(x[e] - r[e])) for e in segment_ends(t, r)]
 
 
 def final_errors_by_reference(t, x, r) -> dict:
     """Return {reference in mm: largest final error in mm} over the segments at each level."""
-    change = np.flatnonzero(np.abs(np.diff(r)) > 1e-9)
     out = {}
-    start = 0
-    for e in list(change) + [len(r) - 1]:
-        if t[e] - t[start] >= 5e-3:
-            key = f'{1e3 * r[e]:.1f}'
-            out[key] = max(out.get(key, 0.0), 1e3 * float(abs(x[e] - r[e])))
-        start = e + 1
+    for e in segment_ends(t, r):
+        key = f'{1e3 * r[e]:.1f}'
+        out[key] = max(out.get(key, 0.0), 1e3 * float(abs(x[e] - r[e])))
     return out
 
 
@@ -66,7 +56,7 @@ def summarise(trace, pole_period: float) -> dict:
     t = trace['t']
     x, v, r = trace['x_true'], trace['v_true'], trace['x_ref']
     x_hat = trace['x_hat']
-    ang_err = _wrap(trace['theta_hat'] - trace['theta_true'])
+    ang_err = wrap_angle(trace['theta_hat'] - trace['theta_true'])
     est_err = x_hat[:, 3] - x
     moving = np.abs(v) >= MOVING_SPEED
     i_ab = trace['i_ab_true']

@@ -12,8 +12,8 @@ import numpy as np
 
 from motor_drive.core.inverter import (CurrentSensorConfig, InverterConfig, limit_voltage,
                                        quantise)
-from motor_drive.core.linear_pmsm import MotorModel
 from motor_drive.core.loads import LoadConfig
+from motor_drive.core.motor_model import MotorModel
 from motor_drive.core.transforms import clarke, inverse_clarke, wrap_angle
 
 __all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step']

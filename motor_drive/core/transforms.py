@@ -39,6 +39,6 @@ def inverse_park(d: float, q: float, theta_e: float) -> tuple:
     return d * c - q * s, d * s + q * c
 
 
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle to [-pi, pi) (rad)."""
+def wrap_angle(angle):
+    """Wrap an angle (rad, float or numpy array) to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi

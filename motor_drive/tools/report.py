@@ -6,6 +6,7 @@ import pathlib
 import numpy as np
 
 from motor_drive.core.metrics import summarise
+from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['write_report', 'format_report']
 
@@ -41,8 +42,7 @@ def plot(trace, path, title: str) -> None:
     ax[0].plot(t, trace['x_hat'][:, 3] * 1e3, ':', label='estimated')
     ax[0].set_ylabel('position [mm]')
     ax[0].legend(loc='best')
-    err = (trace['theta_hat'] - trace['theta_true'] + np.pi) % (2 * np.pi) - np.pi
-    ax[1].plot(t, np.degrees(err))
+    ax[1].plot(t, np.degrees(wrap_angle(trace['theta_hat'] - trace['theta_true'])))
     ax[1].set_ylabel('angle error [deg el]')
     ax[2].plot(t, trace['i_abc_meas'], lw=0.6)
     ax[2].plot(t, trace['i_dq_ref'][:, 1], 'k--', lw=0.8, label='i_q ref')

@@ -21,6 +21,7 @@ import numpy as np
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.metrics import summarise
 from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.scenarios import resolve_scenario
 
 __all__ = ['capture_run', 'robustness_correct', 'main', 'TABLE_6_2']
@@ -34,16 +35,12 @@ DOWN = (0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.05, 0.02, 0.01)
 UP = (1.05, 1.1, 1.15, 1.2, 1.3, 1.5, 1.7, 2.0, 2.5, 3.0, 4.0)
 
 
-def _wrap_deg(a):
-    return np.degrees((a + np.pi) % (2 * np.pi) - np.pi)
-
-
 def capture_run(cfg, offset: float) -> dict:
     """Run the L-S3 base with an initial EKF position error (m); classify the outcome."""
     cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, estimate_offset=offset))
     tr = run_in_process(cfg)
     t = tr['t']
-    err_deg = _wrap_deg(tr['theta_hat'] - tr['theta_true'])
+    err_deg = np.degrees(wrap_angle(tr['theta_hat'] - tr['theta_true']))
     bad = np.flatnonzero(np.abs(err_deg) >= CAPTURE_TOL_DEG)
     settled = t[bad[-1] + 1] if len(bad) and bad[-1] + 1 < len(t) else (0.0 if not len(bad)
                                                                           else math.nan)

@@ -8,6 +8,7 @@ import pytest
 from motor_drive.core.ekf import (EkfConfig, FastEkf, FilterpyEkf, initial_covariance,
                                   jacobian, predict_state, process_noise, transition)
 from motor_drive.core.scenario import DriveConfig, run_in_process
+from motor_drive.core.transforms import wrap_angle
 
 T_S = 80e-6
 
@@ -126,5 +127,5 @@ def test_noise_free_estimate_tracks_the_true_position(discretisation, bound_deg)
         cfg.sensor, noise_std=0.0, adc_bits=0, encoder_resolution=0.0),
         ekf=dataclasses.replace(cfg.ekf, discretisation=discretisation))
     tr = run_in_process(cfg)
-    err = np.degrees(np.abs((tr['theta_hat'] - tr['theta_true'] + np.pi) % (2 * np.pi) - np.pi))
+    err = np.degrees(np.abs(wrap_angle(tr['theta_hat'] - tr['theta_true'])))
     assert err.max() < bound_deg, f'max angle error {err.max():.2f} deg el'
