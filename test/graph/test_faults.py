@@ -170,37 +170,58 @@ def test_malformed_params_file_is_refused(domain_id, tmp_path):
     assert 'bad.yaml' in out
 
 
-def test_killed_node_stops_the_run_and_keeps_the_bag(domain_id, tmp_path):
-    """kill -9 of the estimator mid-run: the suite names it, stops, and the bag reads."""
-    out = tmp_path / 'run'
+def _start_long_suite(out, domain_id):
+    """Start a 20 s L-E2 suite run; return it once its loop has recorded a few samples."""
     suite = subprocess.Popen(
         [sys.executable, '-m', 'motor_drive.tools.suite', 'l_e2', '--out', str(out),
          '--domain-id', str(domain_id), '--duration', '20', '--no-plot'],
         env=ros_environment(domain_id), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         text=True, start_new_session=True)
+    log = out / 'inverter_sim.log'
+    mcap = out / 'bag' / 'bag.mcap'
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if log.exists() and 'running' in log.read_text() and mcap.exists() \
+                and mcap.stat().st_size > 2e5:
+            return suite
+        time.sleep(0.1)
+    os.killpg(suite.pid, signal.SIGKILL)
+    raise AssertionError('the suite never started recording samples')
+
+
+def _finish(suite) -> str:
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            if 'running' in (out / 'inverter_sim.log').read_text() if (
-                    out / 'inverter_sim.log').exists() else False:
-                break
-            time.sleep(0.1)
-        else:
-            raise AssertionError('inverter_sim never started running')
-        mcap = out / 'bag' / 'bag.mcap'
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and (not mcap.exists() or mcap.stat().st_size < 2e5):
-            time.sleep(0.1)
-        pgrep = subprocess.run(['pgrep', '-f', f'motor_drive.nodes.ekf_estimator.*{out}'],
-                               capture_output=True, text=True)
-        os.kill(int(pgrep.stdout.split()[0]), signal.SIGKILL)
         text, _ = suite.communicate(timeout=60)
     finally:
         if suite.poll() is None:
             os.killpg(suite.pid, signal.SIGKILL)
+            suite.communicate()
+    return text
+
+
+def test_killed_node_stops_the_run_and_keeps_the_bag(domain_id, tmp_path):
+    """kill -9 of the estimator mid-run: the suite names it, stops, and the bag reads."""
+    out = tmp_path / 'run'
+    suite = _start_long_suite(out, domain_id)
+    pgrep = subprocess.run(['pgrep', '-f', f'motor_drive.nodes.ekf_estimator.*{out}'],
+                           capture_output=True, text=True)
+    os.kill(int(pgrep.stdout.split()[0]), signal.SIGKILL)
+    text = _finish(suite)
     assert suite.returncode == 1
     assert 'node ekf_estimator exited with code -9' in text
     summary = json.loads((out / 'summary.json').read_text())
     assert not summary['completed']
     with Reader(out / 'bag') as reader:                # closed properly: metadata is there
+        assert reader.message_count > 100
+
+
+def test_ctrl_c_stops_every_node_and_keeps_the_bag(domain_id, tmp_path):
+    out = tmp_path / 'run'
+    suite = _start_long_suite(out, domain_id)
+    os.killpg(suite.pid, signal.SIGINT)
+    text = _finish(suite)
+    assert suite.returncode == 1 and 'interrupted at sample' in text
+    left = subprocess.run(['pgrep', '-f', f'motor_drive.nodes.*{out}'], capture_output=True)
+    assert left.returncode == 1, 'a node process outlived the suite'
+    with Reader(out / 'bag') as reader:
         assert reader.message_count > 100
