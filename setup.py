@@ -18,6 +18,7 @@ setup(
         ('share/' + package_name + '/config/motors', glob.glob('config/motors/*.yaml')),
         ('share/' + package_name + '/config/nodes', glob.glob('config/nodes/*.yaml')),
         ('share/' + package_name + '/config/scenarios', glob.glob('config/scenarios/*.yaml')),
+        ('share/' + package_name + '/config/mam', glob.glob('config/mam/*.csv')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -36,6 +37,7 @@ setup(
             'motor_drive_scenario = motor_drive.tools.run_scenario:main',
             'motor_drive_sweep = motor_drive.tools.sweep:main',
             'motor_drive_benchmark = motor_drive.tools.benchmark:main',
+            'motor_drive_mam = motor_drive.tools.mam:main',
         ],
     },
 )

@@ -11,3 +11,19 @@ motor:
   pole_period: 0.032   # m
   x_min: 0.0       # m
   x_max: 0.2       # m
+
+# Magnetic Anisotropy Method front end of this motor (Persson §5.4, signal model (5.18)).
+# Not measured in the thesis: amplitudes chosen so that the simulated stroke scan has the
+# character of Figs 5.14-5.15 (irregular, non-symmetric curves); see core/standstill.
+mam:
+  L_e: 2.0e-6            # H, anisotropy inductance amplitude
+  imbalance: [1.2e-6, -0.8e-6, 0.5e-6]   # H, L_aa - L_bb of the three excited pairs
+  irregularity: 0.15     # magnet-to-magnet spread of the anisotropy
+  first_harmonic: 0.08   # one-period term relative to L_e
+  polarity: 0.25         # DC-bias polarity term relative to L_e (assumption, see code)
+  offset: 0.02           # V, neutral-point amplifier offset
+  noise_std: 2.0e-4      # V
+  f_resonance: 350.0e+3  # Hz, Persson Fig. 5.13
+  damping: 0.35
+  f_highpass: 40.0e+3    # Hz
+  magnet_seed: 7

@@ -1,0 +1,143 @@
+"""
+motor_drive_mam: the MAM experiments of Persson §5.4 on the simulated front end.
+
+  calibrate  record a reference table on a slow stroke (positions from the encoder)
+             and write it to config/mam/<motor>.csv
+  smam1      S-MAM1: detection over random positions and noise seeds with a table from a
+             different run; mu, sigma, max (deg el, modulo 180 as the thesis corrects),
+             % absolute position right, % polarity (180 deg el) right
+  smam2      S-MAM2: frequency sweep of delta u_i = max - min of |u_i| over one period
+"""
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+from motor_drive.core.config import from_dict, load_yaml
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.scenario import config_dir
+from motor_drive.core.standstill.mam import calibrate, estimate, features, ReferenceTable, SEQUENCE
+from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
+
+__all__ = ['load_motor', 'smam1', 'smam2', 'main']
+
+MOTOR = 'etel_ild06_030.yaml'
+
+
+def load_motor(name: str = MOTOR) -> tuple:
+    """Return (motor name, pole period, MamPhysicsConfig) from config/motors/<name>."""
+    path = config_dir() / 'motors' / name
+    data = load_yaml(path)
+    if 'mam' not in data:
+        raise ConfigError(f'{path}: no "mam" section (MAM front end of this motor)')
+    try:
+        cfg = from_dict(MamPhysicsConfig, data['mam'], 'mam.')
+    except ConfigError as exc:
+        raise ConfigError(f'{path}: {exc}') from None
+    return data['motor']['name'], float(data['motor']['pole_period']), cfg
+
+
+def table_path(motor: str) -> pathlib.Path:
+    return config_dir() / 'mam' / (motor.lower().replace(' ', '_') + '.csv')
+
+
+def run_calibration(args) -> dict:
+    motor, period, cfg = load_motor()
+    fe = MamFrontEnd(cfg, period, np.random.default_rng(args.seed))
+    positions = np.arange(args.start, args.stop + 1e-12, args.step)
+    table = calibrate(lambda x, ph, s: fe.measure(x, ph, args.frequency, args.i_hat, s),
+                      positions, motor, period, args.frequency, args.i_hat)
+    path = args.table or table_path(motor)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table.save(path)
+    print(f'written {path}: {len(positions)} positions {1e3 * args.start:.0f}..'
+          f'{1e3 * args.stop:.0f} mm every {1e3 * args.step:.2f} mm')
+    return {'table': str(path), 'positions': len(positions)}
+
+
+def smam1(table: ReferenceTable, cfg: MamPhysicsConfig, runs: int, seed: int,
+          frequency: float, i_hat: float) -> dict:
+    """Detect at ``runs`` uniformly random positions inside the table's stroke."""
+    rng = np.random.default_rng(seed)
+    fe = MamFrontEnd(cfg, table.pole_period, rng)
+    p = 2 * math.pi / table.pole_period
+    lo, hi = table.positions[0], table.positions[-1]
+    err180, absolute, polarity = [], 0, 0
+    for _ in range(runs):
+        x = float(rng.uniform(lo, hi))
+        f = features({k: fe.measure(x, k[0], frequency, i_hat, k[1]) for k in SEQUENCE})
+        e = estimate(table, f)
+        d = p * (e.position_table - x)
+        err180.append(math.degrees(((2 * d + math.pi) % (2 * math.pi) - math.pi) / 2))
+        absolute += abs(e.position_table - x) < table.pole_period / 4
+        polarity += abs((p * (e.position - x) + math.pi) % (2 * math.pi) - math.pi) < math.pi / 2
+    err = np.array(err180)
+    return {'runs': runs, 'mu_deg_el': float(err.mean()), 'sigma_deg_el': float(err.std()),
+            'max_deg_el': float(np.abs(err).max()),
+            'absolute_correct_percent': 100.0 * absolute / runs,
+            'polarity_correct_percent': 100.0 * polarity / runs,
+            'thesis': 'mu 0.084, sigma 1.4, max 5.1 deg el; absolute right in 68.5 %'}
+
+
+def smam2(cfg: MamPhysicsConfig, period: float, freqs, i_hat: float) -> list:
+    """Return (f, delta u_i) over one electrical period, noise off (Persson (5.11))."""
+    quiet = MamPhysicsConfig(**{**cfg.__dict__, 'noise_std': 0.0})
+    fe = MamFrontEnd(quiet, period, np.random.default_rng(0))
+    xs = np.linspace(0.0, period, 73)
+    out = []
+    for f in freqs:
+        u = [abs(fe.measure(x, 'c', f, i_hat, 1)) for x in xs]
+        out.append((float(f), float(max(u) - min(u))))
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split('\n\n')[1])
+    ap.add_argument('--frequency', type=float, default=350e3, help='Hz')
+    ap.add_argument('--i-hat', type=float, default=0.010, help='excitation amplitude (A)')
+    ap.add_argument('--table', type=pathlib.Path, help='reference table CSV')
+    sub = ap.add_subparsers(dest='cmd', required=True)
+    cal = sub.add_parser('calibrate')
+    cal.add_argument('--start', type=float, default=0.02, help='stroke start (m)')
+    cal.add_argument('--stop', type=float, default=0.12, help='stroke end (m): 100 mm as §5.4.3')
+    cal.add_argument('--step', type=float, default=0.25e-3, help='table spacing (m)')
+    cal.add_argument('--seed', type=int, default=101, help='noise seed of the calibration run')
+    s1 = sub.add_parser('smam1')
+    s1.add_argument('--runs', type=int, default=500)
+    s1.add_argument('--seed', type=int, default=202)
+    sub.add_parser('smam2')
+    args = ap.parse_args(argv)
+    try:
+        if args.cmd == 'calibrate':
+            run_calibration(args)
+            return 0
+        motor, period, cfg = load_motor()
+        if args.cmd == 'smam1':
+            table = ReferenceTable.load(args.table or table_path(motor), motor)
+            res = smam1(table, cfg, args.runs, args.seed, args.frequency, args.i_hat)
+            print(f'S-MAM1 ({res["runs"]} runs): mu {res["mu_deg_el"]:.3f}, sigma '
+                  f'{res["sigma_deg_el"]:.2f}, max {res["max_deg_el"]:.2f} deg el; absolute '
+                  f'position right {res["absolute_correct_percent"]:.1f} %; 180 deg el '
+                  f'polarity right {res["polarity_correct_percent"]:.1f} %  ({res["thesis"]})')
+        else:
+            freqs = [1e3, 10e3, 20e3, 50e3, 100e3, 200e3, 300e3, 350e3, 400e3, 500e3, 600e3]
+            res = smam2(cfg, period, freqs, args.i_hat)
+            for f, du in res:
+                print(f'{f / 1e3:7.0f} kHz  delta u_i {1e3 * du:8.3f} mV')
+        out = pathlib.Path('runs/mam')
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f'{args.cmd}.json').write_text(json.dumps(res, indent=2) + '\n')
+    except ConfigError as exc:
+        print(f'motor_drive_mam: {exc}', file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
