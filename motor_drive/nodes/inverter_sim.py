@@ -33,6 +33,8 @@ class InverterSimSettings:
         choices=('lockstep', 'realtime')))
     realtime_rate: float = dataclasses.field(default=1000.0, metadata=spec(
         'samples/s', gt=0.0, le=1e5, doc='wall-clock sample rate in real-time mode'))
+    miss_limit: int = dataclasses.field(default=10, metadata=spec(
+        'samples', ge=1, le=10 ** 6, doc='real-time: consecutive misses before the output is cut'))
     autostart: bool = True
     recorder: bool = dataclasses.field(default=False, metadata=spec(
         doc='also wait for a recorder to be matched to every loop topic before sample 0'))
@@ -63,6 +65,7 @@ class InverterSimNode(Node):
         self.finished = False
         self.running = False
         self.missed_deadlines = 0
+        self._missed_in_row = 0
         self.stale_commands = 0
         self._waiting_since = None
         self._last_msgs = None        # messages of the sample waiting for its command
@@ -167,8 +170,14 @@ class InverterSimNode(Node):
         if not (self.running and self.loop_closed):
             return
         if self._pending is None:
-            self.missed_deadlines += 1       # the last command stays held
+            self.missed_deadlines += 1       # the last command stays held ...
+            self._missed_in_row += 1
+            if self._missed_in_row == self.settings.miss_limit:   # ... but not for long
+                self.plant.apply((0.0, 0.0), False)
+                self.diag.set(ERROR, f'{self._missed_in_row} deadlines missed in a row at '
+                              f'sample {self.plant.k}: output disabled')
         else:
+            self._missed_in_row = 0
             self.plant.apply(*self._pending)
         self._pending = None
         self.step()

@@ -90,3 +90,15 @@ def test_composed_nodes_give_the_same_trajectory(tmp_path):
     local = run_in_process(cfg)
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
     np.testing.assert_allclose(graph['x_true'], local['x_true'], rtol=0, atol=1e-12)
+
+
+def test_realtime_mode_runs_on_the_wall_clock(tmp_path):
+    """Real-time mode: the plant free-runs at the configured rate and counts misses."""
+    cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.04}})   # 500 samples
+    domain = 30 + __import__('os').getpid() % 10
+    summary = run_suite(cfg, tmp_path, domain_id=domain, mode='realtime', realtime_rate=400.0,
+                        progress=False, timeout=60, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    assert summary['mode'] == 'realtime'
+    assert 0 <= summary['missed_deadlines'] < cfg.n_samples
+    assert summary['peak_current_a'] > 3.5          # the loop closed: the step accelerates
