@@ -37,7 +37,7 @@ setup(
             'motor_drive_scenario = motor_drive.tools.run_scenario:main',
             'motor_drive_sweep = motor_drive.tools.sweep:main',
             'motor_drive_benchmark = motor_drive.tools.benchmark:main',
-            'motor_drive_mam = motor_drive.tools.mam:main',
+            'motor_drive_standstill = motor_drive.tools.standstill:main',
         ],
     },
 )

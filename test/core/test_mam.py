@@ -10,7 +10,7 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.standstill.mam import calibrate, estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.mam_physics import (frequency_response, MamFrontEnd,
                                                      MamPhysicsConfig)
-from motor_drive.tools.mam import load_motor, smam1, smam2
+from motor_drive.tools.standstill import load_motor, smam1, smam2
 
 P = 0.032
 F0 = 350e3

@@ -1,5 +1,5 @@
 """
-motor_drive_mam: the MAM experiments of Persson §5.4 on the simulated front end.
+motor_drive_standstill: standstill detection experiments on the simulated linear motor.
 
   calibrate  record a reference table on a slow stroke (positions from the encoder)
              and write it to config/mam/<motor>.csv
@@ -7,6 +7,7 @@ motor_drive_mam: the MAM experiments of Persson §5.4 on the simulated front end
              different run; mu, sigma, max (deg el, modulo 180 as the thesis corrects),
              % absolute position right, % polarity (180 deg el) right
   smam2      S-MAM2: frequency sweep of delta u_i = max - min of |u_i| over one period
+  dc-align   the DC-alignment baseline from random starts: angle error, travel, time
 """
 
 import argparse
@@ -21,9 +22,10 @@ from motor_drive.core.config import from_dict, load_yaml
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import config_dir
 from motor_drive.core.standstill.mam import calibrate, estimate, features, ReferenceTable, SEQUENCE
+from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
 
-__all__ = ['load_motor', 'smam1', 'smam2', 'main']
+__all__ = ['load_motor', 'smam1', 'smam2', 'dc_alignment_runs', 'main']
 
 MOTOR = 'etel_ild06_030.yaml'
 
@@ -95,6 +97,29 @@ def smam2(cfg: MamPhysicsConfig, period: float, freqs, i_hat: float) -> list:
     return out
 
 
+def dc_alignment_runs(runs: int, seed: int) -> dict:
+    """DC alignment from uniformly random starts (Coulomb friction 0.5 N, noise on)."""
+    from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
+    from motor_drive.core.linear_pmsm import LinearPmsm, LinearPmsmParams
+    from motor_drive.core.loads import LoadConfig
+    from motor_drive.core.plant import SimulatedPlant
+    mp = LinearPmsmParams(**load_yaml(config_dir() / 'motors' / MOTOR)['motor'])
+    rng = np.random.default_rng(seed)
+    err, travel = [], []
+    for i in range(runs):
+        print(f'\r  dc-align run {i + 1}/{runs}', end='', file=sys.stderr, flush=True)
+        plant = SimulatedPlant(LinearPmsm(mp), InverterConfig(), CurrentSensorConfig(),
+                               LoadConfig(coulomb=0.5), float(rng.uniform(0.03, 0.17)), rng)
+        r = align(plant, DcAlignmentConfig(), mp)
+        d = (mp.p * plant.x[3] - r.theta_e + math.pi) % (2 * math.pi) - math.pi
+        err.append(math.degrees(d))
+        travel.append(1e3 * r.travel)
+    print(file=sys.stderr)
+    return {'runs': runs, 'max_error_deg_el': float(np.max(np.abs(err))),
+            'mean_travel_mm': float(np.mean(travel)), 'max_travel_mm': float(np.max(travel)),
+            'duration_s': r.duration, 'peak_current_a': r.peak_current}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -112,11 +137,21 @@ def main(argv=None) -> int:
     s1.add_argument('--runs', type=int, default=500)
     s1.add_argument('--seed', type=int, default=202)
     sub.add_parser('smam2')
+    dca = sub.add_parser('dc-align')
+    dca.add_argument('--runs', type=int, default=20)
+    dca.add_argument('--seed', type=int, default=303)
     args = ap.parse_args(argv)
     try:
         if args.cmd == 'calibrate':
             run_calibration(args)
             return 0
+        if args.cmd == 'dc-align':
+            res = dc_alignment_runs(args.runs, args.seed)
+            print(f'DC alignment ({res["runs"]} random starts): max error '
+                  f'{res["max_error_deg_el"]:.2f} deg el, travel {res["mean_travel_mm"]:.1f} mm '
+                  f'mean / {res["max_travel_mm"]:.1f} mm max, {res["duration_s"]:.1f} s, '
+                  f'{res["peak_current_a"]:.2f} A')
+            return _save(args.cmd, res)
         motor, period, cfg = load_motor()
         if args.cmd == 'smam1':
             table = ReferenceTable.load(args.table or table_path(motor), motor)
@@ -130,12 +165,16 @@ def main(argv=None) -> int:
             res = smam2(cfg, period, freqs, args.i_hat)
             for f, du in res:
                 print(f'{f / 1e3:7.0f} kHz  delta u_i {1e3 * du:8.3f} mV')
-        out = pathlib.Path('runs/mam')
-        out.mkdir(parents=True, exist_ok=True)
-        (out / f'{args.cmd}.json').write_text(json.dumps(res, indent=2) + '\n')
+        return _save(args.cmd, res)
     except ConfigError as exc:
-        print(f'motor_drive_mam: {exc}', file=sys.stderr)
+        print(f'motor_drive_standstill: {exc}', file=sys.stderr)
         return 2
+
+
+def _save(name: str, res) -> int:
+    out = pathlib.Path('runs/standstill')
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f'{name}.json').write_text(json.dumps(res, indent=2) + '\n')
     return 0
 
 
