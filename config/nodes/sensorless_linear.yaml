@@ -82,6 +82,30 @@
       K_f: 1.0
       m: 1.0
       T_s: 1.0
+    startup:
+      method: known
+      table: etel_ild_06-030.csv
+      frequency: 350000.0
+      i_hat: 0.01
+      measurement_time: 0.001
+      min_polarity_margin: 1.5
+      max_spread_deg: 15.0
+      mam_seed: 0
+    mam:
+      L_e: 2.0e-06
+      imbalance:
+      - 1.2e-06
+      - -8.0e-07
+      - 5.0e-07
+      irregularity: 0.15
+      first_harmonic: 0.08
+      polarity: 0.25
+      offset: 0.02
+      noise_std: 0.0002
+      f_resonance: 350000.0
+      damping: 0.35
+      f_highpass: 40000.0
+      magnet_seed: 7
     node:
       recorder: false
 /**/inverter_sim:

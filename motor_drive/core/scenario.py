@@ -21,6 +21,9 @@ from motor_drive.core.loads import LoadConfig
 from motor_drive.core.lock_monitor import LockMonitorConfig
 from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.profiles import make_profile, ReferenceConfig
+from motor_drive.core.standstill.mam import ReferenceTable
+from motor_drive.core.standstill.mam_physics import MamPhysicsConfig
+from motor_drive.core.startup import detect, StartupConfig
 from motor_drive.core.trace import Trace
 
 __all__ = ['RunConfig', 'ModelError', 'DriveConfig', 'load_scenario', 'run_in_process',
@@ -82,6 +85,8 @@ class DriveConfig:
     controller: ControllerConfig = ControllerConfig()
     reference: ReferenceConfig = ReferenceConfig()
     model_error: ModelError = ModelError()
+    startup: StartupConfig = StartupConfig()
+    mam: MamPhysicsConfig = MamPhysicsConfig()
 
     def __post_init__(self) -> None:
         mp = self.motor
@@ -118,6 +123,8 @@ def load_scenario(path, overrides: dict = None) -> DriveConfig:
         if 'motor' not in motor:
             raise ConfigError(f'{motor_path}: expected a top-level "motor" mapping')
         data['motor'] = {**motor['motor'], **data.get('motor', {})}
+        if 'mam' in motor:
+            data['mam'] = {**motor['mam'], **data.get('mam', {})}
     for key, value in (overrides or {}).items():
         data.setdefault(key, {}).update(value)
     try:
@@ -138,6 +145,28 @@ def build_blocks(cfg: DriveConfig):
     return plant, estimator, controller, make_profile(cfg.reference)
 
 
+def start_up(cfg: DriveConfig, plant, estimator, controller):
+    """
+    Run the configured standstill detection and initialise the EKF from it.
+
+    A failed detection latches the controller's fault: the drive does not enable.
+    Returns the StartupResult (None for a known start position).
+    """
+    if cfg.startup.method == 'known':
+        return None
+    table = None
+    if cfg.startup.method == 'mam':
+        table = ReferenceTable.load(config_dir() / 'mam' / cfg.startup.table, cfg.motor.name)
+    seed = cfg.startup.mam_seed or cfg.run.seed
+    result = detect(cfg.startup, plant, cfg.drive_model, cfg.mam, table,
+                    np.random.default_rng([seed, 7]))
+    if result.ok:
+        estimator.reset(result.position, result.position_std)
+    else:
+        controller.trip(f'standstill detection failed: {result.reason}')
+    return result
+
+
 def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
     """
     Run the scenario with the core blocks only (no DDS), in the graph's order.
@@ -145,13 +174,16 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
     ``progress(k, n)`` is called every 1000 samples when given.
     """
     plant, estimator, controller, reference = build_blocks(cfg)
+    startup = start_up(cfg, plant, estimator, controller)
+    t0 = plant.k * cfg.inverter.T_s           # the scenario's time starts after detection
     n = cfg.n_samples
     trace = Trace(n)
+    trace.startup = startup
     for k in range(n):
         meas = plant.measure()
         truth = plant.truth()
         est = estimator.step(meas)
-        cmd = controller.step(meas, est, reference(meas.t))
+        cmd = controller.step(meas, est, reference(meas.t - t0))
         plant.apply(cmd.u_ab, cmd.enabled)
         trace.record(meas, truth, est, cmd)
         plant.advance()

@@ -18,6 +18,7 @@ class Trace:
     def __init__(self, n: int) -> None:
         self.data = {k: np.full((n, c), np.nan) for k, c in FIELDS.items()}
         self.n = 0
+        self.startup = None     # StartupResult of the run's standstill detection, if any
 
     def __getitem__(self, name: str) -> np.ndarray:
         a = self.data[name][:self.n]

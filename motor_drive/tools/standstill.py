@@ -1,11 +1,11 @@
 """
 motor_drive_standstill: standstill detection experiments on the simulated linear motor.
 
-  calibrate  record a reference table on a slow stroke (positions from the encoder)
-             and write it to config/mam/<motor>.csv
-  smam1      S-MAM1: detection over random positions and noise seeds with a table from a
-             different run; mu, sigma, max (deg el, modulo 180 as the thesis corrects),
-             % absolute position right, % polarity (180 deg el) right
+  calibrate  record a reference table on a slow stroke over the whole travel (positions
+             from the encoder) and write it to config/mam/<motor>.csv (used at start-up)
+  smam1      S-MAM1: a 100 mm calibration stroke as in §5.4.3, then detection at random
+             positions with other noise; mu, sigma, max (deg el, modulo 180 as the thesis
+             corrects), % absolute position right, % polarity (180 deg el) right
   smam2      S-MAM2: frequency sweep of delta u_i = max - min of |u_i| over one period
   dc-align   the DC-alignment baseline from random starts: angle error, travel, time
 """
@@ -47,13 +47,19 @@ def table_path(motor: str) -> pathlib.Path:
     return config_dir() / 'mam' / (motor.lower().replace(' ', '_') + '.csv')
 
 
-def run_calibration(args) -> dict:
+def stroke_table(args) -> ReferenceTable:
+    """Record the calibration stroke [args.start, args.stop] with its own noise seed."""
     motor, period, cfg = load_motor()
-    fe = MamFrontEnd(cfg, period, np.random.default_rng(args.seed))
+    fe = MamFrontEnd(cfg, period, np.random.default_rng(args.cal_seed))
     positions = np.arange(args.start, args.stop + 1e-12, args.step)
-    table = calibrate(lambda x, ph, s: fe.measure(x, ph, args.frequency, args.i_hat, s),
-                      positions, motor, period, args.frequency, args.i_hat)
-    path = args.table or table_path(motor)
+    return calibrate(lambda x, ph, s: fe.measure(x, ph, args.frequency, args.i_hat, s),
+                     positions, motor, period, args.frequency, args.i_hat)
+
+
+def run_calibration(args) -> dict:
+    table = stroke_table(args)
+    positions = table.positions
+    path = args.table or table_path(table.motor)
     path.parent.mkdir(parents=True, exist_ok=True)
     table.save(path)
     print(f'written {path}: {len(positions)} positions {1e3 * args.start:.0f}..'
@@ -128,14 +134,15 @@ def main(argv=None) -> int:
     ap.add_argument('--i-hat', type=float, default=0.010, help='excitation amplitude (A)')
     ap.add_argument('--table', type=pathlib.Path, help='reference table CSV')
     sub = ap.add_subparsers(dest='cmd', required=True)
-    cal = sub.add_parser('calibrate')
-    cal.add_argument('--start', type=float, default=0.02, help='stroke start (m)')
-    cal.add_argument('--stop', type=float, default=0.12, help='stroke end (m): 100 mm as §5.4.3')
-    cal.add_argument('--step', type=float, default=0.25e-3, help='table spacing (m)')
-    cal.add_argument('--seed', type=int, default=101, help='noise seed of the calibration run')
-    s1 = sub.add_parser('smam1')
-    s1.add_argument('--runs', type=int, default=500)
-    s1.add_argument('--seed', type=int, default=202)
+    for name, start, stop in (('calibrate', 0.0, 0.2), ('smam1', 0.02, 0.12)):
+        p = sub.add_parser(name)
+        p.add_argument('--start', type=float, default=start, help='stroke start (m)')
+        p.add_argument('--stop', type=float, default=stop, help='stroke end (m)')
+        p.add_argument('--step', type=float, default=0.25e-3, help='table spacing (m)')
+        p.add_argument('--cal-seed', type=int, default=101, help='noise of the calibration')
+        if name == 'smam1':
+            p.add_argument('--runs', type=int, default=500)
+            p.add_argument('--seed', type=int, default=202, help='noise of the validation')
     sub.add_parser('smam2')
     dca = sub.add_parser('dc-align')
     dca.add_argument('--runs', type=int, default=20)
@@ -154,7 +161,8 @@ def main(argv=None) -> int:
             return _save(args.cmd, res)
         motor, period, cfg = load_motor()
         if args.cmd == 'smam1':
-            table = ReferenceTable.load(args.table or table_path(motor), motor)
+            table = (ReferenceTable.load(args.table, motor) if args.table
+                     else stroke_table(args))
             res = smam1(table, cfg, args.runs, args.seed, args.frequency, args.i_hat)
             print(f'S-MAM1 ({res["runs"]} runs): mu {res["mu_deg_el"]:.3f}, sigma '
                   f'{res["sigma_deg_el"]:.2f}, max {res["max_deg_el"]:.2f} deg el; absolute '

@@ -5,6 +5,8 @@ motor_drive_sweep: the thesis's multi-run experiments, in-process.
               L-S1 trajectory; capture time and the solution each run converges to.
   robustness  Persson §6.7.5, Table 6.2 (L-E5): one drive-model parameter at a time scaled
               against the true plant while running L-E2; the interval of correct motion.
+  startup     issue 3: start-up (standstill detection, EKF init) from uniformly random true
+              positions over the travel, then L-E2; the fraction without lost lock.
 
 Results go to runs/sweeps/<name>.json and a table on stdout; progress on stderr.
 """
@@ -116,6 +118,44 @@ def sweep_robustness(args) -> dict:
     return res
 
 
+def sweep_startup(args) -> dict:
+    cfg = load_scenario(resolve_scenario('l_e2_startup'))
+    cfg = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup, method=args.method),
+                              run=dataclasses.replace(cfg.run, duration=args.duration))
+    rng = np.random.default_rng(args.seed)
+    mp = cfg.motor
+    ok, detected, abs_right, fails, t_first = 0, 0, 0, [], []
+    for i in range(args.runs):
+        print(f'\r  start-up run {i + 1}/{args.runs}', end='', file=sys.stderr, flush=True)
+        x0 = float(rng.uniform(mp.x_min, mp.x_max))
+        run = dataclasses.replace(cfg.run, x0=x0, seed=1000 + i)
+        tr = run_in_process(dataclasses.replace(cfg, run=run))
+        s = summarise(tr, mp.pole_period)
+        detected += tr.startup.ok
+        abs_right += abs(tr.startup.position - x0) < mp.pole_period / 4
+        good = tr.startup.ok and not s['lock_lost']
+        ok += good
+        if good:
+            moving = np.flatnonzero(np.abs(tr['v_true']) > 0.01)
+            t_first.append(tr.startup.duration + (tr['t'][moving[0]] - tr['t'][0]
+                                                  if len(moving) else 0.0))
+        else:
+            fails.append({'x0_mm': 1e3 * x0, 'detected_mm': 1e3 * tr.startup.position,
+                          'reason': tr.startup.reason or 'lock lost'})
+    print(file=sys.stderr)
+    res = {'method': args.method, 'runs': args.runs,
+           'success_percent': 100.0 * ok / args.runs,
+           'detected_percent': 100.0 * detected / args.runs,
+           'absolute_position_right_percent': 100.0 * abs_right / args.runs,
+           'time_to_first_motion_ms_median': 1e3 * float(np.median(t_first)) if t_first else None,
+           'failures': fails, 'target': '>= 99 % without lost lock (issue 3)'}
+    print(f'start-up ({args.method}, {args.runs} random positions): {res["success_percent"]:.1f} % '
+          f'complete L-E2 without lost lock; detection accepted {res["detected_percent"]:.1f} %; '
+          f'absolute position right {res["absolute_position_right_percent"]:.1f} %; '
+          f'power-on to first motion {res["time_to_first_motion_ms_median"]} ms (median)')
+    return res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -126,10 +166,16 @@ def main(argv=None) -> int:
     cap.add_argument('--range-mm', type=float, default=20.0)
     rob = sub.add_parser('robustness', help='L-E5 Table 6.2 intervals')
     rob.add_argument('--params', nargs='*', choices=list(TABLE_6_2))
+    st = sub.add_parser('startup', help='start-up success rate from random positions')
+    st.add_argument('--runs', type=int, default=200)
+    st.add_argument('--seed', type=int, default=9)
+    st.add_argument('--duration', type=float, default=0.3, help='L-E2 part (s)')
+    st.add_argument('--method', choices=('mam', 'dc_alignment'), default='mam')
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/sweeps'))
     args = ap.parse_args(argv)
     try:
-        res = sweep_capture(args) if args.sweep == 'capture' else sweep_robustness(args)
+        res = {'capture': sweep_capture, 'robustness': sweep_robustness,
+               'startup': sweep_startup}[args.sweep](args)
     except ConfigError as exc:
         print(f'motor_drive_sweep: {exc}', file=sys.stderr)
         return 2

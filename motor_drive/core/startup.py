@@ -1,0 +1,98 @@
+"""
+Sensorless start-up: standstill detection, then the EKF initialised from its result.
+
+Persson places the glider by hand (§6.4.3) and names DC alignment and MAM (§5.4) as the
+ways to do without. ``detect`` runs one of them on the simulated plant and returns the
+position (an absolute guess: MAM knows theta_e modulo 360 deg el, and the pole pair only
+as well as the magnets' irregularity tells them apart) with its 1-sigma spread, or says why
+it failed, in which case the drive must not enable.
+"""
+
+import dataclasses
+import math
+
+from motor_drive.core.config import check_fields, spec
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
+from motor_drive.core.standstill.mam import estimate, features, ReferenceTable, SEQUENCE
+from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
+
+__all__ = ['StartupConfig', 'StartupResult', 'detect']
+
+
+@dataclasses.dataclass(frozen=True)
+class StartupConfig:
+    """How the drive finds its initial position."""
+
+    method: str = dataclasses.field(default='known', metadata=spec(
+        choices=('known', 'mam', 'dc_alignment'),
+        doc='known: placed by hand (Persson §6.4.3); mam (§5.4); dc_alignment'))
+    table: str = dataclasses.field(default='etel_ild_06-030.csv', metadata=spec(
+        doc='MAM reference table in config/mam/'))
+    frequency: float = dataclasses.field(default=350e3, metadata=spec('Hz', gt=0.0, le=1e8))
+    i_hat: float = dataclasses.field(default=0.010, metadata=spec('A', gt=0.0, le=10.0))
+    measurement_time: float = dataclasses.field(default=1e-3, metadata=spec(
+        's', gt=0.0, le=10.0, doc='time per MAM measurement (not given in the thesis)'))
+    min_polarity_margin: float = dataclasses.field(default=1.5, metadata=spec(
+        '', ge=1.0, le=1e6, doc='MAM: below this the 180 deg el choice is refused'))
+    max_spread_deg: float = dataclasses.field(default=15.0, metadata=spec(
+        'deg el', gt=0.0, le=180.0, doc='MAM: a larger angle spread is refused'))
+    mam_seed: int = dataclasses.field(default=0, metadata=spec(
+        '', ge=0, le=2 ** 63 - 1, doc='noise of the MAM front end (0: from run.seed)'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class StartupResult:
+    """Outcome of the standstill detection (see msg StandstillResult in the next step)."""
+
+    ok: bool
+    reason: str
+    method: str
+    position: float           # m, absolute guess
+    position_std: float       # m
+    theta_e: float            # rad
+    polarity_resolved: bool
+    measurements: int
+    duration: float           # s
+    travel: float             # m
+
+
+def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
+           table: ReferenceTable = None, rng=None) -> StartupResult:
+    """Run the configured detection on ``plant`` (which must be at rest)."""
+    if abs(plant.x[2]) > 1e-3:
+        raise ConfigError(f'standstill detection requested while moving '
+                          f'({plant.x[2]:.3f} m/s)')
+    if cfg.method == 'mam':
+        if mam_cfg is None or table is None:
+            raise ConfigError('MAM start-up needs the motor\'s "mam" section and a table')
+        fe = MamFrontEnd(mam_cfg, model.pole_period, rng)
+        x = plant.x[3]
+        u = {k: fe.measure(x, k[0], cfg.frequency, cfg.i_hat, k[1]) for k in SEQUENCE}
+        e = estimate(table, features(u), margin_min=cfg.min_polarity_margin)
+        spread = math.degrees(e.spread)
+        reason = ''
+        if not e.polarity_resolved:
+            reason = f'polarity margin {e.polarity_margin:.2f} < {cfg.min_polarity_margin}'
+        elif spread > cfg.max_spread_deg:
+            reason = f'angle spread {spread:.1f} deg el > {cfg.max_spread_deg}'
+        # the absolute position is uncertain by whole periods; the EKF only needs theta_e
+        # to be right, so P0 gets the angle spread (at least one table spacing)
+        step = float(table.positions[1] - table.positions[0])
+        std = max(e.spread / model.p, step)
+        return StartupResult(not reason, reason, 'mam', e.position, std, e.theta_e,
+                             e.polarity_resolved, len(SEQUENCE),
+                             len(SEQUENCE) * cfg.measurement_time, 0.0)
+    if cfg.method == 'dc_alignment':
+        r = align(plant, DcAlignmentConfig(), model)
+        # theta_e is known; take the position with that angle nearest to the start guess
+        # (the centre of the travel): pole pair unknown, like MAM's worst case
+        centre = 0.5 * (model.x_min + model.x_max)
+        n = round((centre - r.theta_e / model.p) / model.pole_period)
+        pos = r.theta_e / model.p + n * model.pole_period
+        return StartupResult(True, '', 'dc_alignment', pos, 0.2e-3, r.theta_e, True, 0,
+                             r.duration, r.travel)
+    raise ConfigError(f'startup.method = {cfg.method!r}: nothing to detect')

@@ -1,0 +1,55 @@
+"""Sensorless start-up (issue 3): detection -> EKF init -> control; failures keep it off."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.metrics import summarise
+from motor_drive.core.scenario import build_blocks, load_scenario, run_in_process
+from motor_drive.core.startup import detect
+from motor_drive.tools.scenarios import resolve_scenario
+
+
+@pytest.fixture
+def cfg():
+    c = load_scenario(resolve_scenario('l_e2_startup'))
+    return dataclasses.replace(c, run=dataclasses.replace(c.run, duration=0.3))
+
+
+def test_mam_start_up_then_multiple_steps(cfg):
+    """Unknown start at 137.7 mm: MAM finds the angle, the EKF starts there, L-E2 runs."""
+    trace = run_in_process(cfg)
+    su = trace.startup
+    assert su.ok and su.method == 'mam' and su.polarity_resolved
+    err = (cfg.motor.p * (su.position - cfg.run.x0) + math.pi) % (2 * math.pi) - math.pi
+    assert abs(math.degrees(err)) < 10.0                  # S-MAM1: max 10 deg el
+    s = summarise(trace, cfg.motor.pole_period)
+    assert not s['lock_lost']
+    assert s['final_position_error_mm'] < 1.0
+
+
+def test_refused_detection_keeps_the_drive_off(cfg):
+    """Too little polarity margin: the drive does not enable, and says why."""
+    strict = dataclasses.replace(cfg, startup=dataclasses.replace(
+        cfg.startup, min_polarity_margin=1e6))
+    trace = run_in_process(strict)
+    assert not trace.startup.ok and 'polarity margin' in trace.startup.reason
+    assert (trace['enabled'] == 0).all()
+    np.testing.assert_array_equal(trace['u_cmd'], 0.0)
+
+
+def test_detection_while_moving_is_refused(cfg):
+    plant, *_ = build_blocks(cfg)
+    plant.x[2] = 0.2
+    with pytest.raises(ConfigError, match='standstill detection requested while moving'):
+        detect(cfg.startup, plant, cfg.drive_model, cfg.mam, None, np.random.default_rng(0))
+
+
+def test_missing_or_foreign_table_is_named(cfg, tmp_path):
+    missing = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup,
+                                                                   table='nope.csv'))
+    with pytest.raises(ConfigError, match='nope.csv: MAM reference table not found'):
+        run_in_process(missing)
