@@ -33,6 +33,7 @@ setup(
             'ekf_estimator = motor_drive.nodes.ekf_estimator:main',
             'position_controller = motor_drive.nodes.position_controller:main',
             'drive_composed = motor_drive.nodes.composed:main',
+            'standstill_detector = motor_drive.nodes.standstill_detector:main',
             'motor_drive_suite = motor_drive.tools.suite:main',
             'motor_drive_scenario = motor_drive.tools.run_scenario:main',
             'motor_drive_sweep = motor_drive.tools.sweep:main',

@@ -12,7 +12,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DqCurrents.msg"
   "msg/EstimatorState.msg"
   "msg/PlantTruth.msg"
+  "msg/StandstillResult.msg"
   "srv/ResetEstimator.srv"
+  "srv/MamMeasure.srv"
+  "srv/Detect.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

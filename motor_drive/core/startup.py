@@ -17,7 +17,7 @@ from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam import estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
 
-__all__ = ['StartupConfig', 'StartupResult', 'detect']
+__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,6 +60,24 @@ class StartupResult:
     travel: float             # m
 
 
+def mam_result(cfg: StartupConfig, u: dict, table: ReferenceTable, model) -> StartupResult:
+    """Turn the six MAM amplitudes ``u[(phase, sign)]`` (V) into a start-up result."""
+    e = estimate(table, features(u), margin_min=cfg.min_polarity_margin)
+    spread = math.degrees(e.spread)
+    reason = ''
+    if not e.polarity_resolved:
+        reason = f'polarity margin {e.polarity_margin:.2f} < {cfg.min_polarity_margin}'
+    elif spread > cfg.max_spread_deg:
+        reason = f'angle spread {spread:.1f} deg el > {cfg.max_spread_deg}'
+    # the absolute position is uncertain by whole periods; the EKF only needs theta_e to
+    # be right, so P0 gets the angle spread (at least one table spacing)
+    step = float(table.positions[1] - table.positions[0])
+    std = max(e.spread / model.p, step)
+    return StartupResult(not reason, reason, 'mam', e.position, std, e.theta_e,
+                         e.polarity_resolved, len(SEQUENCE), len(SEQUENCE) * cfg.measurement_time,
+                         0.0)
+
+
 def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
            table: ReferenceTable = None, rng=None) -> StartupResult:
     """Run the configured detection on ``plant`` (which must be at rest)."""
@@ -72,20 +90,7 @@ def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
         fe = MamFrontEnd(mam_cfg, model.pole_period, rng)
         x = plant.x[3]
         u = {k: fe.measure(x, k[0], cfg.frequency, cfg.i_hat, k[1]) for k in SEQUENCE}
-        e = estimate(table, features(u), margin_min=cfg.min_polarity_margin)
-        spread = math.degrees(e.spread)
-        reason = ''
-        if not e.polarity_resolved:
-            reason = f'polarity margin {e.polarity_margin:.2f} < {cfg.min_polarity_margin}'
-        elif spread > cfg.max_spread_deg:
-            reason = f'angle spread {spread:.1f} deg el > {cfg.max_spread_deg}'
-        # the absolute position is uncertain by whole periods; the EKF only needs theta_e
-        # to be right, so P0 gets the angle spread (at least one table spacing)
-        step = float(table.positions[1] - table.positions[0])
-        std = max(e.spread / model.p, step)
-        return StartupResult(not reason, reason, 'mam', e.position, std, e.theta_e,
-                             e.polarity_resolved, len(SEQUENCE),
-                             len(SEQUENCE) * cfg.measurement_time, 0.0)
+        return mam_result(cfg, u, table, model)
     if cfg.method == 'dc_alignment':
         r = align(plant, DcAlignmentConfig(), model)
         # theta_e is known; take the position with that angle nearest to the start guess

@@ -8,7 +8,7 @@ index is reported and marks the estimate LOST, so the controller disables its ou
 
 import dataclasses
 
-from motor_drive_msgs.msg import EstimatorState, Measurement
+from motor_drive_msgs.msg import EstimatorState, Measurement, StandstillResult
 from motor_drive_msgs.srv import ResetEstimator
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -60,6 +60,9 @@ class EkfEstimatorNode(Node):
         self.pub_joint = self.create_publisher(JointState, 'joint_states', STATUS)
         self.create_subscription(Measurement, 'measurement', self.on_measurement, LOCKSTEP)
         self.create_service(ResetEstimator, '~/reset', self.on_reset)
+        from motor_drive.nodes.standstill_detector import RESULT_QOS
+        self.create_subscription(StandstillResult, 'standstill_result', self.on_standstill,
+                                 RESULT_QOS)
         self.diag.set(OK, f'ready ({cfg.ekf.implementation} EKF, convention '
                       f'{cfg.ekf.convention})')
 
@@ -69,6 +72,18 @@ class EkfEstimatorNode(Node):
         self.diag.set(OK, f'reset at {request.position * 1e3:.2f} mm')
         response.success, response.message = True, 'reset'
         return response
+
+    def on_standstill(self, msg: StandstillResult) -> None:
+        """Initialise from a detection before the first sample; later only via ~/reset."""
+        if self.last_k is not None:
+            self.diag.set(WARN, 'standstill_result ignored while estimating: use ~/reset')
+        elif msg.status == StandstillResult.STATUS_SUCCEEDED:
+            self.estimator.reset(msg.position, msg.position_std)
+            self.fault = ''
+            self.diag.set(OK, f'initialised by {msg.method} at {1e3 * msg.position:.2f} mm')
+        else:
+            self.fault = f'standstill detection failed: {msg.reason}'
+            self.diag.set(ERROR, self.fault)
 
     def _sequence_fault(self, k: int) -> str:
         if self.last_k is None or k == self.last_k + 1:

@@ -7,9 +7,12 @@ samples per wall second, apply commands that arrived, count missed deadlines.
 """
 
 import dataclasses
+import math
 import time
 
 from motor_drive_msgs.msg import Measurement, PlantTruth, VoltageCommand
+from motor_drive_msgs.srv import MamMeasure
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -17,6 +20,7 @@ from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.scenario import build_blocks, DriveConfig
+from motor_drive.core.standstill.mam_physics import MamFrontEnd
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
 from motor_drive.nodes.params import declare_config
@@ -36,6 +40,8 @@ class InverterSimSettings:
     miss_limit: int = dataclasses.field(default=10, metadata=spec(
         'samples', ge=1, le=10 ** 6, doc='real-time: consecutive misses before the output is cut'))
     autostart: bool = True
+    mam_front_end: bool = dataclasses.field(default=True, metadata=spec(
+        doc='offer ~/mam_measure (false: no MAM hardware, requests time out)'))
     recorder: bool = dataclasses.field(default=False, metadata=spec(
         doc='also wait for a recorder to be matched to every loop topic before sample 0'))
     min_subscribers: int = dataclasses.field(default=2, metadata=spec(
@@ -80,6 +86,12 @@ class InverterSimNode(Node):
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', STATUS)
         self.create_subscription(VoltageCommand, 'voltage_command', self.on_command, LOCKSTEP)
         self.create_service(Trigger, '~/start', self.on_start)
+        if self.settings.mam_front_end:
+            # the same seed as core.scenario.start_up: graph and in-process agree
+            seed = self.cfg.startup.mam_seed or self.cfg.run.seed
+            self.mam = MamFrontEnd(self.cfg.mam, self.cfg.motor.pole_period,
+                                   np.random.default_rng([seed, 7]))
+            self.create_service(MamMeasure, '~/mam_measure', self.on_mam_measure)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.05, self.watchdog, clock=steady)
         if self.settings.mode == 'realtime':
@@ -88,6 +100,23 @@ class InverterSimNode(Node):
         self.diag.set(OK, f'ready: {self.n_samples} samples of {self.cfg.run.name}')
 
     # --- start-up ---------------------------------------------------------------------
+    def on_mam_measure(self, req, resp):
+        """One high-frequency measurement of the simulated MAM front end (Persson §5.4.1)."""
+        v = self.plant.x[2]
+        resp.success, resp.amplitude = False, float('nan')
+        if abs(v) > 1e-3:
+            resp.message = f'glider moving at {v:.3f} m/s: MAM needs standstill'
+        elif req.phase not in ('a', 'b', 'c') or req.sign not in (1, -1):
+            resp.message = f'phase {req.phase!r} / sign {req.sign} invalid (a|b|c, +-1)'
+        elif not (math.isfinite(req.frequency) and req.frequency > 0
+                  and math.isfinite(req.i_hat) and 0 < req.i_hat <= 1.0):
+            resp.message = f'frequency {req.frequency} Hz / i_hat {req.i_hat} A out of range'
+        else:
+            resp.amplitude = self.mam.measure(self.plant.x[3], req.phase, req.frequency,
+                                              req.i_hat, req.sign)
+            resp.success, resp.message = True, ''
+        return resp
+
     def on_start(self, _request, response):
         response.success = self.start()
         response.message = ('started' if self.running else 'starting once readers match'

@@ -8,13 +8,14 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from motor_drive_msgs.msg import (DqCurrents, EstimatorState, Measurement, PlantTruth,
-                                  VoltageCommand)
+                                  StandstillResult, VoltageCommand)
 import rclpy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
+from motor_drive.nodes.standstill_detector import RESULT_QOS
 from motor_drive.tools.bag import BagWriter
 
 __all__ = ['record', 'TOPICS']
@@ -24,6 +25,7 @@ TOPICS = (
     ('/estimator_state', EstimatorState, LOCKSTEP), ('/voltage_command', VoltageCommand, LOCKSTEP),
     ('/dq_currents', DqCurrents, LOCKSTEP), ('/joint_states', JointState, STATUS),
     ('/diagnostics', DiagnosticArray, STATUS), ('/clock', Clock, STATUS),
+    ('/standstill_result', StandstillResult, RESULT_QOS),
 )
 
 
@@ -50,13 +52,23 @@ def _on_sigterm(_signum, _frame):
     raise KeyboardInterrupt
 
 
+def spin_until(executor, done, timeout: float) -> bool:
+    """Spin ``executor`` until ``done()`` or ``timeout`` seconds; return done()."""
+    deadline = time.monotonic() + timeout
+    while not done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    return done()
+
+
 def record(bag_path, n_samples: int, start_processes, progress: bool = True,
-           timeout: float = 600.0) -> dict:
+           timeout: float = 600.0, prepare=None) -> dict:
     """
     Subscribe to every topic, start the nodes, record until command n-1 arrives.
 
     The nodes come up with inverter_sim waiting; its ``~/start`` is called once every loop
     topic's publisher is matched to the recorder, so the bag misses no sample.
+    ``prepare(node, wait)`` runs just before that (the start-up sequence); it returns
+    (ok, reason, info) and a refusal ends the run before the drive enables.
 
     Returns {'completed', 'reason', 'samples_per_s', 'messages'}. The bag is closed in
     every case (end of run, dead node, timeout, Ctrl-C), so what was recorded stays readable.
@@ -88,6 +100,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
             loop_subs.append(sub)
     start = node.create_client(Trigger, '/inverter_sim/start')
     start_future = None
+    info = {}
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     procs = None
@@ -105,6 +118,12 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
             # start the run only once every loop topic's publisher is matched to the recorder
             if (start_future is None and start.service_is_ready()
                     and all(s.get_publisher_count() >= 1 for s in loop_subs)):
+                if prepare is not None:
+                    ok, why, info['startup'] = prepare(
+                        node, lambda done, t: spin_until(executor, done, t))
+                    if not ok:
+                        reason = why
+                        break
                 start_future = start.call_async(Trigger.Request())
             if state['k'] >= n_samples - 1:
                 completed, reason = True, 'finished'
@@ -144,7 +163,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
         if progress:
             print(file=sys.stderr)
     return {'completed': completed, 'reason': reason, 'samples_per_s': rate,
-            'messages': writer.count}
+            'messages': writer.count, **info}
 
 
 def _rate(state, now) -> float:

@@ -57,14 +57,46 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
                     f'--write-params.\n' + yaml.safe_dump(data, sort_keys=False))
 
 
+def mam_startup(node, wait) -> tuple:
+    """
+    The start-up sequence: MAM detection, then the EKF initialised from the result.
+
+    Returns (ok, reason, result as a dict). A failed detection stops the run before the
+    drive enables (the estimator marks itself LOST as well).
+    """
+    from motor_drive_msgs.msg import StandstillResult
+    from motor_drive_msgs.srv import Detect, ResetEstimator
+    detect = node.create_client(Detect, '/standstill_detector/detect')
+    reset = node.create_client(ResetEstimator, '/ekf_estimator/reset')
+    for client, name in ((detect, 'standstill_detector'), (reset, 'ekf_estimator')):
+        if not wait(client.service_is_ready, 30.0):
+            return False, f'{name} service not available', None
+    future = detect.call_async(Detect.Request(method='mam'))
+    if not wait(future.done, 60.0):
+        return False, 'standstill detection did not answer within 60 s', None
+    r = future.result().result
+    info = {'method': r.method, 'ok': r.status == StandstillResult.STATUS_SUCCEEDED,
+            'reason': r.reason, 'position_m': r.position, 'position_std_m': r.position_std,
+            'theta_e_rad': r.theta_e, 'polarity_resolved': r.polarity_resolved,
+            'measurements': r.measurements, 'duration_s': r.duration}
+    if not info['ok']:
+        return False, f'standstill detection failed: {r.reason}', info
+    future = reset.call_async(ResetEstimator.Request(position=r.position,
+                                                     position_std=r.position_std))
+    if not wait(future.done, 30.0) or not future.result().success:
+        return False, 'ekf_estimator did not accept the initial position', info
+    return True, '', info
+
+
 class Processes:
     """The node processes of a run, each in its own session (ROS_SETUP.md signals)."""
 
     def __init__(self, out: pathlib.Path, params: pathlib.Path, env: dict,
-                 composed: bool = False) -> None:
+                 composed: bool = False, detector: bool = False) -> None:
         self.procs = {}
         self.logs = []
-        for name in (('composed',) if composed else NODES):
+        names = ('composed',) if composed else NODES
+        for name in names + (('standstill_detector',) if detector else ()):
             log = open(out / f'{name}.log', 'w')
             self.logs.append(log)
             self.procs[name] = subprocess.Popen(
@@ -119,11 +151,16 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     bag = out / 'bag'
     if bag.exists():
         shutil.rmtree(bag)      # a re-run replaces the previous run in the same directory
-    result = record(bag, cfg.n_samples, lambda: Processes(out, params, env, composed),
-                    progress=progress, timeout=timeout)
+    mam = cfg.startup.method == 'mam'
+    if cfg.startup.method == 'dc_alignment':
+        raise ConfigError('startup.method = dc_alignment runs in-process only so far '
+                          '(motor_drive_scenario); the graph offers known and mam')
+    result = record(bag, cfg.n_samples, lambda: Processes(out, params, env, composed, mam),
+                    progress=progress, timeout=timeout, prepare=mam_startup if mam else None)
     trace = read_trace(bag)
     inverter = read_diagnostics(bag).get('/inverter_sim', (0, '', {}))[2]
     extra = {'completed': result['completed'], 'stop_reason': result['reason'],
+             'startup': result.get('startup'),
              'missed_deadlines': int(inverter.get('missed_deadlines', 0)),
              'resends': int(inverter.get('resends', 0)),
              'graph_samples_per_s': result['samples_per_s'], 'bag': str(bag),

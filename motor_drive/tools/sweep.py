@@ -124,7 +124,7 @@ def sweep_startup(args) -> dict:
                               run=dataclasses.replace(cfg.run, duration=args.duration))
     rng = np.random.default_rng(args.seed)
     mp = cfg.motor
-    ok, detected, abs_right, fails, t_first = 0, 0, 0, [], []
+    ok, reached, detected, abs_right, fails, t_first = 0, 0, 0, 0, [], []
     for i in range(args.runs):
         print(f'\r  start-up run {i + 1}/{args.runs}', end='', file=sys.stderr, flush=True)
         x0 = float(rng.uniform(mp.x_min, mp.x_max))
@@ -135,6 +135,9 @@ def sweep_startup(args) -> dict:
         abs_right += abs(tr.startup.position - x0) < mp.pole_period / 4
         good = tr.startup.ok and not s['lock_lost']
         ok += good
+        # the targets are absolute: a pole-pair error moves the whole stroke (or stalls
+        # it at an end stop) although the lock holds
+        reached += good and s['final_position_error_mm'] <= 1.0
         if good:
             moving = np.flatnonzero(np.abs(tr['v_true']) > 0.01)
             t_first.append(tr.startup.duration + (tr['t'][moving[0]] - tr['t'][0]
@@ -145,12 +148,14 @@ def sweep_startup(args) -> dict:
     print(file=sys.stderr)
     res = {'method': args.method, 'runs': args.runs,
            'success_percent': 100.0 * ok / args.runs,
+           'targets_reached_percent': 100.0 * reached / args.runs,
            'detected_percent': 100.0 * detected / args.runs,
            'absolute_position_right_percent': 100.0 * abs_right / args.runs,
            'time_to_first_motion_ms_median': 1e3 * float(np.median(t_first)) if t_first else None,
            'failures': fails, 'target': '>= 99 % without lost lock (issue 3)'}
     print(f'start-up ({args.method}, {args.runs} random positions): {res["success_percent"]:.1f} % '
-          f'complete L-E2 without lost lock; detection accepted {res["detected_percent"]:.1f} %; '
+          f'complete L-E2 without lost lock, {res["targets_reached_percent"]:.1f} % reach the '
+          f'absolute targets (<= 1 mm); detection accepted {res["detected_percent"]:.1f} %; '
           f'absolute position right {res["absolute_position_right_percent"]:.1f} %; '
           f'power-on to first motion {res["time_to_first_motion_ms_median"]} ms (median)')
     return res
