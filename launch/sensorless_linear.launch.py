@@ -1,12 +1,14 @@
 """
-Sensorless linear drive (Persson L-E2 by default) on a real ROS 2 install.
+Sensorless linear drive on a real ROS 2 install: MAM start-up, then Persson L-E2.
 
     ros2 launch motor_drive sensorless_linear.launch.py [params_file:=...] [record:=true]
 
-Starts inverter_sim, ekf_estimator and position_controller with one params file (generate
-one from any scenario with ``motor_drive_suite SCENARIO --write-params FILE``) and, with
-record:=true, ``ros2 bag record`` of every topic to MCAP. Discovery stays on localhost
-unless ROS_AUTOMATIC_DISCOVERY_RANGE is set otherwise.
+Starts inverter_sim, ekf_estimator, position_controller and standstill_detector with one
+params file (generate one from any scenario with ``motor_drive_suite SCENARIO
+--write-params FILE``). With the shipped file the detector detects at power-on, the
+estimator initialises from its result, and only then does the inverter start. With
+record:=true, ``ros2 bag record`` writes every topic to MCAP. Discovery stays on
+localhost unless ROS_AUTOMATIC_DISCOVERY_RANGE is set otherwise.
 """
 
 import os
@@ -24,7 +26,8 @@ def generate_launch_description():
     params = LaunchConfiguration('params_file')
     nodes = [Node(package='motor_drive', executable=name, name=name, output='screen',
                   parameters=[params, {'use_sim_time': name != 'inverter_sim'}])
-             for name in ('inverter_sim', 'ekf_estimator', 'position_controller')]
+             for name in ('inverter_sim', 'ekf_estimator', 'position_controller',
+                          'standstill_detector')]
     return LaunchDescription([
         SetEnvironmentVariable('ROS_AUTOMATIC_DISCOVERY_RANGE',
                                os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')),

@@ -1,12 +1,13 @@
-# Generated from scenario L-E2 by motor_drive_suite --write-params.
+# Generated from scenario L-E2-startup by motor_drive_suite --write-params.
 /**:
   ros__parameters:
     run:
-      name: L-E2
-      description: sensorless multiple steps 30 <-> 80 mm every 0.1 s
+      name: L-E2-startup
+      description: MAM detection at an unknown position, then multiple steps 30 <->
+        80 mm
       duration: 0.6
-      seed: 2
-      x0: 0.03
+      seed: 41
+      x0: 0.1377
       estimate_offset: 0.0
     motor:
       name: ETEL ILD 06-030
@@ -83,7 +84,7 @@
       m: 1.0
       T_s: 1.0
     startup:
-      method: known
+      method: mam
       table: etel_ild_06-030.csv
       frequency: 350000.0
       i_hat: 0.01
@@ -108,6 +109,8 @@
       magnet_seed: 7
     node:
       recorder: false
+      require_standstill: true
+      detect_on_start: true
 /**/inverter_sim:
   ros__parameters:
     node:

@@ -19,7 +19,7 @@ from motor_drive.core.scenario import DriveConfig
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
 from motor_drive.nodes.params import declare_config
-from motor_drive.nodes.qos import LOCKSTEP, STATUS
+from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS, STATUS
 
 __all__ = ['EkfEstimatorNode', 'EkfEstimatorSettings', 'main']
 
@@ -34,6 +34,8 @@ class EkfEstimatorSettings:
     diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
         'samples', ge=1, le=10 ** 9))
     frame_id: str = 'motor'
+    require_standstill: bool = dataclasses.field(default=False, metadata=spec(
+        doc='estimate only after a standstill_result initialised the filter'))
     recorder: bool = dataclasses.field(default=False, metadata=spec(
         doc='before the first estimate, wait for a recorder to match estimator_state'))
 
@@ -52,6 +54,7 @@ class EkfEstimatorNode(Node):
         self.estimator = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
                                         cfg.run.x0 + cfg.run.estimate_offset)
         self.last_k = None
+        self.initialised = not self.settings.require_standstill
         self.last_msg = None          # answer to a re-sent measurement
         self._msg = EstimatorState()  # reused every sample
         self.fault = ''
@@ -60,7 +63,6 @@ class EkfEstimatorNode(Node):
         self.pub_joint = self.create_publisher(JointState, 'joint_states', STATUS)
         self.create_subscription(Measurement, 'measurement', self.on_measurement, LOCKSTEP)
         self.create_service(ResetEstimator, '~/reset', self.on_reset)
-        from motor_drive.nodes.standstill_detector import RESULT_QOS
         self.create_subscription(StandstillResult, 'standstill_result', self.on_standstill,
                                  RESULT_QOS)
         self.diag.set(OK, f'ready ({cfg.ekf.implementation} EKF, convention '
@@ -79,6 +81,7 @@ class EkfEstimatorNode(Node):
             self.diag.set(WARN, 'standstill_result ignored while estimating: use ~/reset')
         elif msg.status == StandstillResult.STATUS_SUCCEEDED:
             self.estimator.reset(msg.position, msg.position_std)
+            self.initialised = True
             self.fault = ''
             self.diag.set(OK, f'initialised by {msg.method} at {1e3 * msg.position:.2f} mm')
         else:
@@ -101,9 +104,9 @@ class EkfEstimatorNode(Node):
             self.publish_lost(int(msg.k))
             self.last_k = int(msg.k)
             return
-        if (self.last_k is None and self.pub_state.get_subscription_count()
-                < 1 + self.settings.recorder):
-            return        # readers not matched yet: the inverter re-sends this sample
+        if self.last_k is None and (not self.initialised or self.pub_state.get_subscription_count()
+                                    < 1 + self.settings.recorder):
+            return        # not initialised or readers not matched: the inverter re-sends
         if meas.k == self.last_k and self.last_msg is not None:
             self.pub_state.publish(self.last_msg)     # the inverter re-sent sample k
             return

@@ -10,7 +10,7 @@ import dataclasses
 import math
 import time
 
-from motor_drive_msgs.msg import Measurement, PlantTruth, VoltageCommand
+from motor_drive_msgs.msg import Measurement, PlantTruth, StandstillResult, VoltageCommand
 from motor_drive_msgs.srv import MamMeasure
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -24,7 +24,7 @@ from motor_drive.core.standstill.mam_physics import MamFrontEnd
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
 from motor_drive.nodes.params import declare_config
-from motor_drive.nodes.qos import LOCKSTEP, RESEND_PERIOD, STATUS
+from motor_drive.nodes.qos import LOCKSTEP, RESEND_PERIOD, RESULT_QOS, STATUS
 
 __all__ = ['InverterSimNode', 'InverterSimSettings', 'main']
 
@@ -40,8 +40,14 @@ class InverterSimSettings:
     miss_limit: int = dataclasses.field(default=10, metadata=spec(
         'samples', ge=1, le=10 ** 6, doc='real-time: consecutive misses before the output is cut'))
     autostart: bool = True
+    require_standstill: bool = dataclasses.field(default=False, metadata=spec(
+        doc='start only after a successful standstill_result (ros2 launch start-up)'))
     mam_front_end: bool = dataclasses.field(default=True, metadata=spec(
         doc='offer ~/mam_measure (false: no MAM hardware, requests time out)'))
+    mam_fault: str = dataclasses.field(default='none', metadata=spec(
+        choices=('none', 'non_finite', 'saturated'), doc='fault injection of the MAM front end'))
+    mam_rail: float = dataclasses.field(default=1.0, metadata=spec(
+        'V', gt=0.0, le=100.0, doc='full scale of the MAM amplifier; readings clip there'))
     recorder: bool = dataclasses.field(default=False, metadata=spec(
         doc='also wait for a recorder to be matched to every loop topic before sample 0'))
     min_subscribers: int = dataclasses.field(default=2, metadata=spec(
@@ -80,12 +86,16 @@ class InverterSimNode(Node):
         self._pending = None          # real-time mode: latest command for the current k
         self.loop_closed = False      # real-time mode free-runs once command 0 came back
         self._start_requested = False
+        self._standstill_ok = False
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.pub_meas = self.create_publisher(Measurement, 'measurement', LOCKSTEP)
         self.pub_truth = self.create_publisher(PlantTruth, 'plant_truth', LOCKSTEP)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', STATUS)
         self.create_subscription(VoltageCommand, 'voltage_command', self.on_command, LOCKSTEP)
         self.create_service(Trigger, '~/start', self.on_start)
+        if self.settings.require_standstill:
+            self.create_subscription(StandstillResult, 'standstill_result',
+                                     self.on_standstill, RESULT_QOS)
         if self.settings.mam_front_end:
             # the same seed as core.scenario.start_up: graph and in-process agree
             seed = self.cfg.startup.mam_seed or self.cfg.run.seed
@@ -112,9 +122,17 @@ class InverterSimNode(Node):
                   and math.isfinite(req.i_hat) and 0 < req.i_hat <= 1.0):
             resp.message = f'frequency {req.frequency} Hz / i_hat {req.i_hat} A out of range'
         else:
-            resp.amplitude = self.mam.measure(self.plant.x[3], req.phase, req.frequency,
-                                              req.i_hat, req.sign)
+            u = self.mam.measure(self.plant.x[3], req.phase, req.frequency, req.i_hat,
+                                 req.sign)
+            fault, rail = self.settings.mam_fault, self.settings.mam_rail
+            if fault == 'non_finite':
+                u = float('nan')
+            elif fault == 'saturated':
+                u = 10.0 * rail
+            resp.amplitude = min(max(u, -rail), rail)     # the amplifier clips at its rail
             resp.success, resp.message = True, ''
+            if abs(resp.amplitude) >= rail:
+                resp.success, resp.message = False, f'reading saturated at {rail} V'
         return resp
 
     def on_start(self, _request, response):
@@ -123,9 +141,16 @@ class InverterSimNode(Node):
                             if response.success else 'already started')
         return response
 
+    def on_standstill(self, msg: StandstillResult) -> None:
+        self._standstill_ok = msg.status == StandstillResult.STATUS_SUCCEEDED
+        if not self._standstill_ok:
+            self.diag.set(ERROR, f'standstill detection failed: {msg.reason}: not starting')
+
     def readers_matched(self) -> bool:
         """True once this node's loop publishers are matched to their readers (writer side)."""
         s = self.settings
+        if s.require_standstill and not self._standstill_ok:
+            return False
         return (self.pub_meas.get_subscription_count() >= s.min_subscribers + s.recorder
                 and self.pub_truth.get_subscription_count() >= s.recorder
                 and self.count_publishers('voltage_command') >= 1)

@@ -2,7 +2,7 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['LOCKSTEP', 'STATUS', 'RESEND_PERIOD']
+__all__ = ['LOCKSTEP', 'STATUS', 'RESEND_PERIOD', 'RESULT_QOS']
 
 # Lock-step loop topics: reliable and keep-all, so no sample is ever dropped, not even for
 # a slow recorder (a slow reader slows the loop down instead). Volatile: a subscriber that
@@ -19,3 +19,8 @@ STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 # Wall time (s) after which the inverter re-publishes the measurement it waits an answer
 # for; the estimator and controller answer a repeated k with their cached messages.
 RESEND_PERIOD = 0.25
+
+# standstill_result is latched: a late subscriber (estimator, inverter) gets the last one.
+RESULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -18,7 +18,6 @@ import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
@@ -27,12 +26,9 @@ from motor_drive.core.standstill.mam import ReferenceTable, SEQUENCE
 from motor_drive.core.startup import mam_result
 from motor_drive.nodes.common import check_environment, Diagnostics, ERROR, OK
 from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.qos import RESULT_QOS
 
-__all__ = ['StandstillDetectorNode', 'main', 'RESULT_QOS']
-
-# latched: a late subscriber (the estimator) still gets the last result
-RESULT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+__all__ = ['StandstillDetectorNode', 'main']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,6 +37,8 @@ class StandstillDetectorSettings:
 
     measurement_timeout: float = dataclasses.field(default=2.0, metadata=spec(
         's', gt=0.0, le=600.0, doc='wall time to wait for one front-end measurement'))
+    detect_on_start: bool = dataclasses.field(default=False, metadata=spec(
+        doc='detect once by itself when the front end appears (ros2 launch start-up)'))
     frame_id: str = 'motor'
 
     def __post_init__(self) -> None:
@@ -64,6 +62,8 @@ class StandstillDetectorNode(Node):
         self.create_service(Detect, '~/detect', self.on_detect, callback_group=group)
         self.diag = Diagnostics(self, 1)
         self._busy = threading.Lock()
+        if self.settings.detect_on_start:
+            self._auto = self.create_timer(0.2, self.detect_once, callback_group=group)
         self.diag.set(OK, f'ready: table {self.cfg.startup.table} '
                       f'({len(self.table.positions)} positions)')
 
@@ -86,6 +86,12 @@ class StandstillDetectorNode(Node):
         if not resp.success:
             raise ConfigError(f'MAM front end refused ({phase}, {sign:+d}): {resp.message}')
         return resp.amplitude
+
+    def detect_once(self) -> None:
+        """The start-up sequence without an orchestrator: one detection at power-on."""
+        if self.front_end.service_is_ready():
+            self._auto.cancel()
+            self.on_detect(Detect.Request(method='mam'), Detect.Response())
 
     def on_detect(self, request, response):
         msg = StandstillResult()

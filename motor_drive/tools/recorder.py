@@ -14,8 +14,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from motor_drive.nodes.qos import LOCKSTEP, STATUS
-from motor_drive.nodes.standstill_detector import RESULT_QOS
+from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS, STATUS
 from motor_drive.tools.bag import BagWriter
 
 __all__ = ['record', 'TOPICS']

@@ -1,10 +1,12 @@
 """
 motor_drive_suite: run a scenario through the ROS 2 graph, each node its own process.
 
-Starts inverter_sim, ekf_estimator and position_controller with a params file generated
-from the scenario, records every topic to a rosbag2 MCAP bag, shows progress, and writes
-summary.json and plot.png from the bag. Ctrl-C, a node that dies, or the end of the run
-shut every process down (SIGINT, then SIGTERM, then SIGKILL) and close the bag.
+Starts inverter_sim, ekf_estimator and position_controller (and standstill_detector for a
+MAM start-up) with a params file generated from the scenario, runs the start-up sequence
+(detect, initialise the EKF, start), records every topic to a rosbag2 MCAP bag, shows
+progress, and writes summary.json and plot.png from the bag. Ctrl-C, a node that dies, or
+the end of the run shut every process down (SIGINT, then SIGTERM, then SIGKILL) and close
+the bag.
 """
 
 import argparse
@@ -45,11 +47,16 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
     Write the nodes' params file (standard ``/**/node: ros__parameters`` form).
 
     autostart: inverter_sim starts by itself once estimator and controller are there
-    (for ros2 launch); otherwise the suite starts it through ``~/start`` and every node
-    also waits for the suite's recorder to be matched before its first output.
+    (for ros2 launch; with a MAM start-up the detector detects at power-on and inverter
+    and estimator wait for its result); otherwise the suite runs the start-up sequence,
+    starts the inverter through ``~/start``, and every node also waits for the suite's
+    recorder to be matched before its first output.
     """
+    launch_startup = autostart and cfg.startup.method == 'mam'
+    node = {'recorder': not autostart, 'require_standstill': launch_startup,
+            'detect_on_start': launch_startup}
     data = {
-        '/**': {'ros__parameters': {**to_dict(cfg), 'node': {'recorder': not autostart}}},
+        '/**': {'ros__parameters': {**to_dict(cfg), 'node': node}},
         '/**/inverter_sim': {'ros__parameters': {'node': {
             'mode': mode, 'realtime_rate': realtime_rate, 'autostart': autostart}}},
     }
@@ -175,8 +182,9 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('scenario', nargs='?', default='l_e2',
-                    help='scenario name in config/scenarios/ or a YAML path (default l_e2)')
+    ap.add_argument('scenario', nargs='?', default='l_e2_startup',
+                    help='scenario name in config/scenarios/ or a YAML path '
+                         '(default l_e2_startup: MAM start-up, then L-E2)')
     ap.add_argument('--out', type=pathlib.Path, help='output directory (default runs/<name>)')
     ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: own, per run)')
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
@@ -204,6 +212,12 @@ def main(argv=None) -> int:
     summary = run_suite(cfg, out, args.domain_id, args.mode, args.realtime_rate,
                         make_plot=not args.no_plot, composed=args.composed)
     shape = 'one process' if args.composed else 'one process per node'
+    su = summary.get('startup')
+    if su:
+        print(f'start-up ({su["method"]}): {"ok" if su["ok"] else "REFUSED: " + su["reason"]}; '
+              f'position {1e3 * su["position_m"]:.2f} mm +- {1e3 * su["position_std_m"]:.2f} mm, '
+              f'theta_e {su["theta_e_rad"]:.3f} rad, {su["measurements"]} measurements, '
+              f'{1e3 * su["duration_s"]:.0f} ms (true start {1e3 * cfg.run.x0:.2f} mm)')
     if 'samples' in summary:
         print(format_report(f'{cfg.run.name} (ROS 2 graph, {args.mode}, {shape})', summary))
     print(f'  graph speed {summary["graph_samples_per_s"]:.0f} samples/s; '

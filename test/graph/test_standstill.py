@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from motor_drive_msgs.msg import StandstillResult
-from motor_drive_msgs.srv import Detect
+from motor_drive_msgs.srv import Detect, MamMeasure
 
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.tools.bag import read_trace
@@ -27,7 +27,10 @@ def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
 
 
-def _detect(probe):
+def _detect(probe, front_end=True):
+    if front_end:       # both processes up first: the detector waits 2 s per measurement
+        fe = probe.node.create_client(MamMeasure, '/inverter_sim/mam_measure')
+        probe.wait_for('the MAM front end', fe.service_is_ready)
     client = probe.node.create_client(Detect, '/standstill_detector/detect')
     probe.wait_for('the detect service', client.service_is_ready)
     future = client.call_async(Detect.Request(method='mam'))
@@ -41,7 +44,7 @@ def test_front_end_that_never_answers_fails_the_detection(domain_id):
     det = start_node('standstill_detector', domain_id, '-p', 'node.measurement_timeout:=0.5')
     probe = Probe(domain_id)
     try:
-        r = _detect(probe)
+        r = _detect(probe, front_end=False)
         assert r.status == StandstillResult.STATUS_FAILED
         assert 'inverter_sim/mam_measure not available' in r.reason
     finally:
@@ -68,3 +71,81 @@ def test_missing_table_stops_the_detector_with_its_name(domain_id):
     p = start_node('standstill_detector', domain_id, '-p', 'startup.table:=nope.csv')
     out, _ = p.communicate(timeout=30)
     assert p.returncode == 2 and 'nope.csv: MAM reference table not found' in out
+
+
+@pytest.mark.parametrize('fault,text', [('non_finite', 'not finite'),
+                                        ('saturated', 'reading saturated at 1.0 V')])
+def test_bad_front_end_readings_fail_the_detection(domain_id, fault, text):
+    inv = start_node('inverter_sim', domain_id, '-p', 'node.autostart:=false',
+                     '-p', f'node.mam_fault:={fault}')
+    det = start_node('standstill_detector', domain_id)
+    probe = Probe(domain_id)
+    try:
+        r = _detect(probe)
+        assert r.status == StandstillResult.STATUS_FAILED and text in r.reason
+    finally:
+        probe.close()
+        stop(inv, det)
+
+
+def test_detection_while_moving_is_refused(domain_id):
+    """The probe plays the controller and pushes the glider; MAM then refuses."""
+    import math
+    from motor_drive_msgs.msg import Measurement, VoltageCommand
+    from motor_drive.nodes.qos import LOCKSTEP
+    inv = start_node('inverter_sim', domain_id, '-p', 'node.min_subscribers:=1',
+                     '-p', 'run.duration:=5.0', '-p', 'run.x0:=0.05')
+    det = start_node('standstill_detector', domain_id)
+    probe = Probe(domain_id)
+    try:
+        pub = probe.publisher(VoltageCommand, '/voltage_command', LOCKSTEP)
+        state = {'v': 0.0}
+
+        def push(m):
+            theta = 2 * math.pi * m.encoder_position / 0.032
+            state['v'] = m.encoder_velocity
+            cmd = VoltageCommand(k=m.k, enabled=True, source='test')
+            u_q = 3.0 if m.encoder_position < 0.1 else -3.0      # swing about 100 mm
+            cmd.u_ab = [-u_q * math.sin(theta), u_q * math.cos(theta)]
+            pub.publish(cmd)
+        probe.node.create_subscription(Measurement, '/measurement', push, LOCKSTEP)
+        probe.wait_for('the glider moving', lambda: abs(state['v']) > 0.05)
+        r = _detect(probe)
+        assert r.status == StandstillResult.STATUS_FAILED
+        assert 'MAM needs standstill' in r.reason
+    finally:
+        probe.close()
+        stop(inv, det)
+
+
+def test_launch_style_start_up_without_an_orchestrator(domain_id):
+    """The shipped params file alone (as ros2 launch uses it): detect, init, then run."""
+    from motor_drive_msgs.msg import (DqCurrents, EstimatorState, Measurement, PlantTruth,
+                                      VoltageCommand)
+    from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS
+    from conftest import CONFIG
+    params = str(CONFIG / 'nodes' / 'sensorless_linear.yaml')
+    n = 250
+    probe = Probe(domain_id)
+    # the probe reads every loop topic; node.recorder makes the nodes wait for it
+    for cls, topic in ((Measurement, '/measurement'), (PlantTruth, '/plant_truth'),
+                       (EstimatorState, '/estimator_state'),
+                       (VoltageCommand, '/voltage_command'), (DqCurrents, '/dq_currents')):
+        probe.subscribe(cls, topic, LOCKSTEP)
+    probe.subscribe(StandstillResult, '/standstill_result', RESULT_QOS)
+    procs = [start_node(name, domain_id, '--params-file', params, '-p',
+                        f'run.duration:={n * 80e-6}', '-p', 'node.recorder:=true')
+             for name in ('inverter_sim', 'ekf_estimator', 'position_controller',
+                          'standstill_detector')]
+    try:
+        probe.wait_for(f'sample {n - 1}', lambda: any(
+            t.k == n - 1 for t in probe.received['/plant_truth']), timeout=60)
+        result = probe.received['/standstill_result'][-1]
+        assert result.status == StandstillResult.STATUS_SUCCEEDED
+        first = min(probe.received['/estimator_state'], key=lambda e: e.k)
+        assert first.k == 0 and abs(first.position - result.position) < 1e-3
+        assert all(e.status == EstimatorState.STATUS_TRACKING
+                   for e in probe.received['/estimator_state'])
+    finally:
+        probe.close()
+        stop(*procs)

@@ -53,8 +53,8 @@ def test_invalid_change_is_rejected_with_the_reason(context):
 
 
 def test_shipped_params_file_is_the_generated_one(tmp_path):
-    """config/nodes/sensorless_linear.yaml stays in step with the L-E2 scenario."""
-    cfg = load_scenario(resolve_scenario('l_e2'))
+    """config/nodes/sensorless_linear.yaml stays in step with the L-E2 start-up scenario."""
+    cfg = load_scenario(resolve_scenario('l_e2_startup'))
     fresh = tmp_path / 'p.yaml'
     write_params(cfg, fresh, autostart=True)
     shipped = CONFIG / 'nodes' / 'sensorless_linear.yaml'
