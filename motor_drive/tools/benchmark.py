@@ -80,7 +80,8 @@ def main(argv=None) -> int:
     fig['in_process_realtime_factor'] = med(in_process_speed() for _ in range(args.repeat))
     print(f'in-process L-E2 (plant + EKF + controller, T_s = 80 us): '
           f'{fig["in_process_realtime_factor"]:.2f} x real time '
-          f'(target >= {TARGET_REALTIME}: x{fig["in_process_realtime_factor"] / TARGET_REALTIME:.2f})')
+          f'(target >= {TARGET_REALTIME}: '
+          f'x{fig["in_process_realtime_factor"] / TARGET_REALTIME:.2f})')
     if not args.no_graph:
         for key, composed, text in (
                 ('graph_samples_per_s', False, 'one process per node + recorder'),

@@ -153,7 +153,8 @@ def sweep_startup(args) -> dict:
            'absolute_position_right_percent': 100.0 * abs_right / args.runs,
            'time_to_first_motion_ms_median': 1e3 * float(np.median(t_first)) if t_first else None,
            'failures': fails, 'target': '>= 99 % without lost lock (issue 3)'}
-    print(f'start-up ({args.method}, {args.runs} random positions): {res["success_percent"]:.1f} % '
+    print(f'start-up ({args.method}, {args.runs} random positions): '
+          f'{res["success_percent"]:.1f} % '
           f'complete L-E2 without lost lock, {res["targets_reached_percent"]:.1f} % reach the '
           f'absolute targets (<= 1 mm); detection accepted {res["detected_percent"]:.1f} %; '
           f'absolute position right {res["absolute_position_right_percent"]:.1f} %; '
