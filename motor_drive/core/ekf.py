@@ -168,6 +168,10 @@ class FilterpyEkf(_EkfBase):
         self.kf.x = np.array([0.0, 0.0, 0.0, float(position), 0.0])
         self.kf.P = initial_covariance(self.cfg, self.T_s, position_std)
 
+    def shift_position(self, dx: float) -> None:
+        """Move the position estimate by dx (m); P unchanged (a whole-period correction)."""
+        self.kf.x[3] += dx
+
     def x_list(self) -> list:
         return self.kf.x.tolist()
 
@@ -205,6 +209,10 @@ class FastEkf(_EkfBase):
         """Initialise at rest at ``position`` (m), Persson §4.9: x0 = [0, 0, 0, x, 0]."""
         self.x = [0.0, 0.0, 0.0, float(position), 0.0]
         self.P = initial_covariance(self.cfg, self.T_s, position_std).tolist()
+
+    def shift_position(self, dx: float) -> None:
+        """Move the position estimate by dx (m); P unchanged (a whole-period correction)."""
+        self.x[3] += dx
 
     def x_list(self) -> list:
         return list(self.x)

@@ -23,7 +23,7 @@ from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.profiles import make_profile, ReferenceConfig
 from motor_drive.core.standstill.mam import ReferenceTable
 from motor_drive.core.standstill.mam_physics import MamPhysicsConfig
-from motor_drive.core.startup import detect, StartupConfig
+from motor_drive.core.startup import detect, home, StartupConfig
 from motor_drive.core.trace import Trace
 
 __all__ = ['RunConfig', 'ModelError', 'DriveConfig', 'load_scenario', 'run_in_process',
@@ -160,10 +160,18 @@ def start_up(cfg: DriveConfig, plant, estimator, controller):
     seed = cfg.startup.mam_seed or cfg.run.seed
     result = detect(cfg.startup, plant, cfg.drive_model, cfg.mam, table,
                     np.random.default_rng([seed, 7]))
-    if result.ok:
-        estimator.reset(result.position, result.position_std)
-    else:
+    if not result.ok:
         controller.trip(f'standstill detection failed: {result.reason}')
+        return result
+    estimator.reset(result.position, result.position_std)
+    if cfg.startup.homing:
+        ok, reason, duration, shift = home(cfg.startup, plant, estimator, cfg.drive_model,
+                                           cfg.controller, cfg.inverter.u_max)
+        result = dataclasses.replace(result, ok=ok, reason=reason,
+                                     position=result.position + shift,
+                                     duration=result.duration + duration)
+        if not ok:
+            controller.trip(f'start-up failed: {reason}')
     return result
 
 

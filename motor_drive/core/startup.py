@@ -17,7 +17,7 @@ from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam import estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
 
-__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result']
+__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'home']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,6 +39,13 @@ class StartupConfig:
         'deg el', gt=0.0, le=180.0, doc='MAM: a larger angle spread is refused'))
     mam_seed: int = dataclasses.field(default=0, metadata=spec(
         '', ge=0, le=2 ** 63 - 1, doc='noise of the MAM front end (0: from run.seed)'))
+    homing: bool = dataclasses.field(default=False, metadata=spec(
+        doc='after detection, find the pole pair at the lower end stop (beyond the thesis)'))
+    homing_speed: float = dataclasses.field(default=0.2, metadata=spec(
+        'm/s', gt=0.0, le=5.0, doc='reference speed of the homing move'))
+    homing_current: float = dataclasses.field(default=1.5, metadata=spec(
+        'A', gt=0.0, le=100.0, doc='current limit while homing (pushes on the stop)'))
+    homing_timeout: float = dataclasses.field(default=4.0, metadata=spec('s', gt=0.0, le=600.0))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -101,3 +108,50 @@ def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
         return StartupResult(True, '', 'dc_alignment', pos, 0.2e-3, r.theta_e, True, 0,
                              r.duration, r.travel)
     raise ConfigError(f'startup.method = {cfg.method!r}: nothing to detect')
+
+
+def home(cfg: StartupConfig, plant, estimator, model, controller_cfg, u_max: float) -> tuple:
+    """
+    Find the pole pair: move sensorless to the lower end stop and correct whole periods.
+
+    MAM and DC alignment know theta_e, but not which period the glider is in. The end
+    stop is an index (Persson §4.9 asks for one): drive towards it at ``homing_speed`` with
+    ``homing_current``, detect the stall (speed estimate below 2 mm/s for 20 ms while the
+    reference is beyond the stop), then shift the estimate by the whole periods that put
+    it on x_min. Returns (ok, reason, duration in s, shift in m).
+    """
+    from motor_drive.core.control.position import PositionController
+    T_s = plant.inverter.T_s
+    ctl_cfg = dataclasses.replace(controller_cfg, i_max=cfg.homing_current,
+                                  hold_current=min(controller_cfg.hold_current,
+                                                   cfg.homing_current))
+    ctl = PositionController(model, ctl_cfg, T_s, u_max)
+    # the estimate may be whole periods off: no travel check until the shift
+    monitor = estimator.monitor
+    travel = monitor.x_min, monitor.x_max
+    monitor.x_min, monitor.x_max = -math.inf, math.inf
+    x_ref = estimator.ekf.x_list()[3]
+    still = 0
+    n_still = int(round(0.02 / T_s))
+    try:
+        for k in range(int(round(cfg.homing_timeout / T_s))):
+            meas = plant.measure()
+            est = estimator.step(meas)
+            if est.fault:
+                return False, f'homing: {est.fault}', (k + 1) * T_s, 0.0
+            # the reference runs ahead at homing_speed, at most 5 mm beyond the estimate
+            x_ref = max(x_ref - cfg.homing_speed * T_s, est.x[3] - 0.005)
+            out = ctl.step(meas.i_ab, est.theta_e, est.x[2], est.x[3], x_ref)
+            plant.apply(out.u_ab, True)
+            plant.advance()
+            pushing = x_ref < est.x[3] - 0.002
+            still = still + 1 if (pushing and abs(est.x[2]) < 2e-3) else 0
+            if still >= n_still:
+                x_hat = estimator.ekf.x_list()[3]
+                n = round((x_hat - model.x_min) / model.pole_period)
+                shift = -n * model.pole_period
+                estimator.ekf.shift_position(shift)
+                return True, '', (k + 1) * T_s, shift
+    finally:
+        monitor.x_min, monitor.x_max = travel
+    return False, f'homing: no stall within {cfg.homing_timeout} s', cfg.homing_timeout, 0.0

@@ -23,6 +23,7 @@ import numpy as np
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.metrics import summarise
 from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.standstill.mam import SEQUENCE
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.scenarios import resolve_scenario
 
@@ -120,11 +121,12 @@ def sweep_robustness(args) -> dict:
 
 def sweep_startup(args) -> dict:
     cfg = load_scenario(resolve_scenario('l_e2_startup'))
-    cfg = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup, method=args.method),
+    cfg = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup, method=args.method,
+                                                               homing=args.homing),
                               run=dataclasses.replace(cfg.run, duration=args.duration))
     rng = np.random.default_rng(args.seed)
     mp = cfg.motor
-    ok, reached, detected, abs_right, fails, t_first = 0, 0, 0, 0, [], []
+    ok, reached, detected, abs_right, fails, t_first, t_startup = 0, 0, 0, 0, [], [], []
     for i in range(args.runs):
         print(f'\r  start-up run {i + 1}/{args.runs}', end='', file=sys.stderr, flush=True)
         x0 = float(rng.uniform(mp.x_min, mp.x_max))
@@ -132,6 +134,7 @@ def sweep_startup(args) -> dict:
         tr = run_in_process(dataclasses.replace(cfg, run=run))
         s = summarise(tr, mp.pole_period)
         detected += tr.startup.ok
+        t_startup.append(tr.startup.duration)
         abs_right += abs(tr.startup.position - x0) < mp.pole_period / 4
         good = tr.startup.ok and not s['lock_lost']
         ok += good
@@ -146,19 +149,27 @@ def sweep_startup(args) -> dict:
             fails.append({'x0_mm': 1e3 * x0, 'detected_mm': 1e3 * tr.startup.position,
                           'reason': tr.startup.reason or 'lock lost'})
     print(file=sys.stderr)
-    res = {'method': args.method, 'runs': args.runs,
+    res = {'method': args.method, 'homing': args.homing, 'runs': args.runs,
            'success_percent': 100.0 * ok / args.runs,
            'targets_reached_percent': 100.0 * reached / args.runs,
            'detected_percent': 100.0 * detected / args.runs,
            'absolute_position_right_percent': 100.0 * abs_right / args.runs,
-           'time_to_first_motion_ms_median': 1e3 * float(np.median(t_first)) if t_first else None,
+           # with homing the glider moves right after detection (6 measurements)
+           'time_to_first_motion_ms_median': (
+               1e3 * len(SEQUENCE) * cfg.startup.measurement_time if args.homing
+               else 1e3 * float(np.median(t_first)) if t_first else None),
+           'startup_duration_ms_median': 1e3 * float(np.median(t_startup)),
            'failures': fails, 'target': '>= 99 % without lost lock (issue 3)'}
-    print(f'start-up ({args.method}, {args.runs} random positions): '
+    print(f'start-up ({args.method}{" + homing" if args.homing else ""}, {args.runs} random '
+          f'positions): '
           f'{res["success_percent"]:.1f} % '
           f'complete L-E2 without lost lock, {res["targets_reached_percent"]:.1f} % reach the '
           f'absolute targets (<= 1 mm); detection accepted {res["detected_percent"]:.1f} %; '
           f'absolute position right {res["absolute_position_right_percent"]:.1f} %; '
-          f'power-on to first motion {res["time_to_first_motion_ms_median"]} ms (median)')
+          f'power-on to first motion {res["time_to_first_motion_ms_median"]:.1f} ms, start-up '
+          f'(detection{" + homing" if args.homing else ""}) '
+          f'{res["startup_duration_ms_median"]:.0f} ms '
+          f'(medians)')
     return res
 
 
@@ -177,6 +188,8 @@ def main(argv=None) -> int:
     st.add_argument('--seed', type=int, default=9)
     st.add_argument('--duration', type=float, default=0.3, help='L-E2 part (s)')
     st.add_argument('--method', choices=('mam', 'dc_alignment'), default='mam')
+    st.add_argument('--homing', action='store_true',
+                    help='find the pole pair at the lower end stop after detection')
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/sweeps'))
     args = ap.parse_args(argv)
     try:

@@ -53,3 +53,20 @@ def test_missing_or_foreign_table_is_named(cfg, tmp_path):
                                                                    table='nope.csv'))
     with pytest.raises(ConfigError, match='nope.csv: MAM reference table not found'):
         run_in_process(missing)
+
+
+def test_homing_finds_the_pole_pair_that_mam_missed(cfg):
+    """
+    From 12.2 mm MAM picks a table position whole periods off (sweep failures); homing to
+    the lower end stop corrects the estimate by whole periods and L-E2 reaches its targets.
+    """
+    start = dataclasses.replace(cfg.run, x0=0.0122, seed=1003)
+    plain = run_in_process(dataclasses.replace(cfg, run=start))
+    off = plain.startup.position - start.x0
+    assert abs(off) > cfg.motor.pole_period / 2           # MAM alone: wrong pole pair
+    homed = run_in_process(dataclasses.replace(cfg, run=start, startup=dataclasses.replace(
+        cfg.startup, homing=True)))
+    assert homed.startup.ok
+    s = summarise(homed, cfg.motor.pole_period)
+    assert not s['lock_lost'] and s['final_position_error_mm'] < 1.0
+    np.testing.assert_allclose(homed['x_hat'][0, 3], homed['x_true'][0], atol=1e-3)
