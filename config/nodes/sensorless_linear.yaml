@@ -92,6 +92,10 @@
       min_polarity_margin: 1.5
       max_spread_deg: 15.0
       mam_seed: 0
+      homing: false
+      homing_speed: 0.2
+      homing_current: 1.5
+      homing_timeout: 4.0
     mam:
       L_e: 2.0e-06
       imbalance:

@@ -159,9 +159,9 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     if bag.exists():
         shutil.rmtree(bag)      # a re-run replaces the previous run in the same directory
     mam = cfg.startup.method == 'mam'
-    if cfg.startup.method == 'dc_alignment':
-        raise ConfigError('startup.method = dc_alignment runs in-process only so far '
-                          '(motor_drive_scenario); the graph offers known and mam')
+    if cfg.startup.method == 'dc_alignment' or cfg.startup.homing:
+        raise ConfigError('startup.method = dc_alignment and startup.homing run in-process '
+                          'only so far (motor_drive_scenario); the graph offers known and mam')
     result = record(bag, cfg.n_samples, lambda: Processes(out, params, env, composed, mam),
                     progress=progress, timeout=timeout, prepare=mam_startup if mam else None)
     trace = read_trace(bag)
