@@ -83,30 +83,34 @@ def make_executor(context=None):
         return SingleThreadedExecutor(context=context)
 
 
-def run(node_cls, args=None) -> None:
+def run(node_classes, args=None, executor_factory=make_executor) -> None:
     """
-    Run one node until shutdown (spin_once loop: ROS_SETUP.md 'Known traps').
+    Run one node, or several in one process, until shutdown (a spin_once loop:
+    ROS_SETUP.md 'Known traps').
 
     A configuration error ends the process with exit code 2 and a message naming the
     parameter, before anything is published.
     """
+    if not isinstance(node_classes, (list, tuple)):
+        node_classes = (node_classes,)
     check_environment()
     rclpy.init(args=args)
-    node = None
+    nodes = []
     try:
-        try:
-            node = node_cls()
-        except (ConfigError, ParameterException) as exc:
-            print(f'{node_cls.__name__}: invalid configuration: {exc}', file=sys.stderr)
-            rclpy.try_shutdown()
-            sys.exit(2)
-        executor = make_executor()
-        executor.add_node(node)
+        for cls in node_classes:
+            try:
+                nodes.append(cls())
+            except (ConfigError, ParameterException) as exc:
+                print(f'{cls.__name__}: invalid configuration: {exc}', file=sys.stderr)
+                raise SystemExit(2)
+        executor = executor_factory()
+        for node in nodes:
+            executor.add_node(node)
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()

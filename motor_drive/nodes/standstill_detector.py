@@ -9,14 +9,12 @@ measurement ends the detection as FAILED with the reason.
 """
 
 import dataclasses
-import sys
 import threading
 
 from motor_drive_msgs.msg import StandstillResult
 from motor_drive_msgs.srv import Detect, MamMeasure
-import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
 from motor_drive.core.config import check_fields, spec
@@ -24,7 +22,7 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import config_dir, DriveConfig
 from motor_drive.core.standstill.mam import ReferenceTable, SEQUENCE
 from motor_drive.core.startup import mam_result
-from motor_drive.nodes.common import check_environment, Diagnostics, ERROR, OK
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, run
 from motor_drive.nodes.params import declare_config
 from motor_drive.nodes.qos import RESULT_QOS
 
@@ -130,26 +128,8 @@ class StandstillDetectorNode(Node):
 
 
 def main(args=None) -> None:
-    check_environment()
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = StandstillDetectorNode()
-        except ConfigError as exc:
-            print(f'StandstillDetectorNode: invalid configuration: {exc}', file=sys.stderr)
-            rclpy.try_shutdown()
-            raise SystemExit(2)
-        executor = MultiThreadedExecutor(num_threads=2)
-        executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    # multi-threaded: ~/detect waits for the front end's answers in its own thread
+    run(StandstillDetectorNode, args, lambda: MultiThreadedExecutor(num_threads=2))
 
 
 if __name__ == '__main__':
