@@ -124,7 +124,8 @@ class PositionControllerNode(Node):
         if meas.k < self.last_k:
             self.diag.set(WARN, f'stale measurement k={meas.k}: ignored')
             return
-        self.meas[meas.k] = (meas, time.monotonic())
+        # a re-sent sample keeps its first arrival time: re-sends must not defer the timeout
+        self.meas.setdefault(meas.k, (meas, time.monotonic()))
         self.try_step(meas.k)
 
     def on_estimate(self, msg: EstimatorState) -> None:

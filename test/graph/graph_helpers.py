@@ -50,13 +50,22 @@ class Probe:
     def publisher(self, cls, topic: str, qos):
         return self.node.create_publisher(cls, topic, qos)
 
-    def wait_for(self, what: str, predicate, timeout: float = 20.0) -> None:
-        """Spin until ``predicate()``; fail naming ``what`` never happened."""
+    def wait_for(self, what: str, predicate, timeout: float = 20.0, resend=None) -> None:
+        """
+        Spin until ``predicate()``; fail naming ``what`` never happened.
+
+        ``resend=(publisher, msg)`` re-publishes msg every 0.25 s while waiting, as
+        inverter_sim does: a node drops samples until its own readers are matched.
+        """
         deadline = time.monotonic() + timeout
+        last = time.monotonic()
         while time.monotonic() < deadline:
             if predicate():
                 return
             self.executor.spin_once(timeout_sec=0.05)
+            if resend is not None and time.monotonic() - last > 0.25:
+                resend[0].publish(resend[1])
+                last = time.monotonic()
         raise AssertionError(f'timed out after {timeout} s waiting for {what}')
 
     def close(self) -> None:

@@ -72,8 +72,10 @@ def _command(probe, k):
 def test_nan_measurement_disables_the_output(estimator_and_controller):
     probe, pub = estimator_and_controller
     for k in range(5):
-        pub.publish(_measurement(k))
-        probe.wait_for(f'voltage_command k={k}', lambda k=k: _command(probe, k) is not None)
+        m = _measurement(k)
+        pub.publish(m)
+        probe.wait_for(f'voltage_command k={k}', lambda k=k: _command(probe, k) is not None,
+                       resend=(pub, m))
     assert _command(probe, 4).enabled
     pub.publish(_measurement(5, (0.1, float('nan'), 0.0)))
     probe.wait_for('estimator_state k=5 marked lost',
@@ -93,8 +95,10 @@ def test_nan_measurement_disables_the_output(estimator_and_controller):
 def test_skipped_and_stale_samples_are_detected(estimator_and_controller):
     probe, pub = estimator_and_controller
     for k in range(3):
-        pub.publish(_measurement(k))
-        probe.wait_for(f'voltage_command k={k}', lambda k=k: _command(probe, k) is not None)
+        m = _measurement(k)
+        pub.publish(m)
+        probe.wait_for(f'voltage_command k={k}', lambda k=k: _command(probe, k) is not None,
+                       resend=(pub, m))
     pub.publish(_measurement(6))                     # 3..5 never sent
     probe.wait_for('estimator_state k=6 lost with the gap named',
                    lambda: any(e.k == 6 and 'skipped samples 3..5' in e.fault
@@ -127,8 +131,10 @@ def test_silent_estimator_times_out_to_a_safe_command(domain_id):
         probe.wait_for('controller subscribed', lambda: pub.get_subscription_count() >= 1)
         probe.wait_for('controller publishes commands',
                        lambda: probe.node.count_publishers('/voltage_command') >= 1)
-        pub.publish(_measurement(0))
-        probe.wait_for('a command for k=0', lambda: _command(probe, 0) is not None)
+        m = _measurement(0)
+        pub.publish(m)
+        probe.wait_for('a command for k=0', lambda: _command(probe, 0) is not None,
+                       resend=(pub, m))
         cmd = _command(probe, 0)
         assert not cmd.enabled and 'no estimator_state for sample 0' in cmd.fault
     finally:
