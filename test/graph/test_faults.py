@@ -69,13 +69,18 @@ def _command(probe, k):
     return cmds[-1] if cmds else None
 
 
-def test_nan_measurement_disables_the_output(estimator_and_controller):
-    probe, pub = estimator_and_controller
-    for k in range(5):
+def _run_samples(probe, pub, ks) -> None:
+    """Play the inverter for samples ks: publish each and wait for its command."""
+    for k in ks:
         m = _measurement(k)
         pub.publish(m)
         probe.wait_for(f'voltage_command k={k}', lambda k=k: _command(probe, k) is not None,
                        resend=(pub, m))
+
+
+def test_nan_measurement_disables_the_output(estimator_and_controller):
+    probe, pub = estimator_and_controller
+    _run_samples(probe, pub, range(5))
     assert _command(probe, 4).enabled
     pub.publish(_measurement(5, (0.1, float('nan'), 0.0)))
     probe.wait_for('estimator_state k=5 marked lost',
@@ -94,11 +99,7 @@ def test_nan_measurement_disables_the_output(estimator_and_controller):
 
 def test_skipped_and_stale_samples_are_detected(estimator_and_controller):
     probe, pub = estimator_and_controller
-    for k in range(3):
-        m = _measurement(k)
-        pub.publish(m)
-        probe.wait_for(f'voltage_command k={k}', lambda k=k: _command(probe, k) is not None,
-                       resend=(pub, m))
+    _run_samples(probe, pub, range(3))
     pub.publish(_measurement(6))                     # 3..5 never sent
     probe.wait_for('estimator_state k=6 lost with the gap named',
                    lambda: any(e.k == 6 and 'skipped samples 3..5' in e.fault

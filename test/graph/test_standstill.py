@@ -1,5 +1,7 @@
 """The start-up sequence in the graph: MAM detection -> EKF init -> control (issue 3)."""
 
+import contextlib
+
 import numpy as np
 import pytest
 from motor_drive_msgs.msg import StandstillResult
@@ -38,33 +40,35 @@ def _detect(probe, front_end=True):
     return future.result().result
 
 
-def test_front_end_that_never_answers_fails_the_detection(domain_id):
-    inv = start_node('inverter_sim', domain_id, '-p', 'node.mam_front_end:=false',
-                     '-p', 'node.autostart:=false')
-    det = start_node('standstill_detector', domain_id, '-p', 'node.measurement_timeout:=0.5')
+@contextlib.contextmanager
+def front_end_and_detector(domain_id, inverter_args=(), detector_args=()):
+    """inverter_sim (not started) + standstill_detector processes and a probe."""
+    inv = start_node('inverter_sim', domain_id, *inverter_args)
+    det = start_node('standstill_detector', domain_id, *detector_args)
     probe = Probe(domain_id)
     try:
-        r = _detect(probe, front_end=False)
-        assert r.status == StandstillResult.STATUS_FAILED
-        assert 'inverter_sim/mam_measure not available' in r.reason
+        yield probe
     finally:
         probe.close()
         stop(inv, det)
+
+
+def test_front_end_that_never_answers_fails_the_detection(domain_id):
+    with front_end_and_detector(
+            domain_id, ('-p', 'node.mam_front_end:=false', '-p', 'node.autostart:=false'),
+            ('-p', 'node.measurement_timeout:=0.5')) as probe:
+        r = _detect(probe, front_end=False)
+    assert r.status == StandstillResult.STATUS_FAILED
+    assert 'inverter_sim/mam_measure not available' in r.reason
 
 
 def test_detection_succeeds_with_the_front_end(domain_id):
-    inv = start_node('inverter_sim', domain_id, '-p', 'node.autostart:=false',
-                     '-p', 'run.x0:=0.0731')
-    det = start_node('standstill_detector', domain_id)
-    probe = Probe(domain_id)
-    try:
+    with front_end_and_detector(
+            domain_id, ('-p', 'node.autostart:=false', '-p', 'run.x0:=0.0731')) as probe:
         r = _detect(probe)
-        assert r.status == StandstillResult.STATUS_SUCCEEDED, r.reason
-        err = (2 * np.pi * (r.position - 0.0731) / 0.032 + np.pi) % (2 * np.pi) - np.pi
-        assert abs(np.degrees(err)) < 10.0 and r.measurements == 6
-    finally:
-        probe.close()
-        stop(inv, det)
+    assert r.status == StandstillResult.STATUS_SUCCEEDED, r.reason
+    err = (2 * np.pi * (r.position - 0.0731) / 0.032 + np.pi) % (2 * np.pi) - np.pi
+    assert abs(np.degrees(err)) < 10.0 and r.measurements == 6
 
 
 def test_missing_table_stops_the_detector_with_its_name(domain_id):
@@ -76,16 +80,10 @@ def test_missing_table_stops_the_detector_with_its_name(domain_id):
 @pytest.mark.parametrize('fault,text', [('non_finite', 'not finite'),
                                         ('saturated', 'reading saturated at 1.0 V')])
 def test_bad_front_end_readings_fail_the_detection(domain_id, fault, text):
-    inv = start_node('inverter_sim', domain_id, '-p', 'node.autostart:=false',
-                     '-p', f'node.mam_fault:={fault}')
-    det = start_node('standstill_detector', domain_id)
-    probe = Probe(domain_id)
-    try:
+    with front_end_and_detector(
+            domain_id, ('-p', 'node.autostart:=false', '-p', f'node.mam_fault:={fault}')) as probe:
         r = _detect(probe)
-        assert r.status == StandstillResult.STATUS_FAILED and text in r.reason
-    finally:
-        probe.close()
-        stop(inv, det)
+    assert r.status == StandstillResult.STATUS_FAILED and text in r.reason
 
 
 def test_detection_while_moving_is_refused(domain_id):
@@ -93,11 +91,8 @@ def test_detection_while_moving_is_refused(domain_id):
     import math
     from motor_drive_msgs.msg import Measurement, VoltageCommand
     from motor_drive.nodes.qos import LOCKSTEP
-    inv = start_node('inverter_sim', domain_id, '-p', 'node.min_subscribers:=1',
-                     '-p', 'run.duration:=5.0', '-p', 'run.x0:=0.05')
-    det = start_node('standstill_detector', domain_id)
-    probe = Probe(domain_id)
-    try:
+    with front_end_and_detector(domain_id, ('-p', 'node.min_subscribers:=1', '-p',
+                                            'run.duration:=5.0', '-p', 'run.x0:=0.05')) as probe:
         pub = probe.publisher(VoltageCommand, '/voltage_command', LOCKSTEP)
         state = {'v': 0.0}
 
@@ -111,11 +106,8 @@ def test_detection_while_moving_is_refused(domain_id):
         probe.node.create_subscription(Measurement, '/measurement', push, LOCKSTEP)
         probe.wait_for('the glider moving', lambda: abs(state['v']) > 0.05)
         r = _detect(probe)
-        assert r.status == StandstillResult.STATUS_FAILED
-        assert 'MAM needs standstill' in r.reason
-    finally:
-        probe.close()
-        stop(inv, det)
+    assert r.status == StandstillResult.STATUS_FAILED
+    assert 'MAM needs standstill' in r.reason
 
 
 def test_launch_style_start_up_without_an_orchestrator(domain_id):
