@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/ResetEstimator.srv"
   "srv/MamMeasure.srv"
   "srv/Detect.srv"
+  "srv/ShiftEstimate.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

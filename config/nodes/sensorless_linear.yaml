@@ -92,7 +92,7 @@
       min_polarity_margin: 1.5
       max_spread_deg: 15.0
       mam_seed: 0
-      homing: false
+      homing: true
       homing_speed: 0.2
       homing_current: 1.5
       homing_timeout: 4.0

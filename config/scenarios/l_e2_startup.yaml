@@ -14,3 +14,6 @@ reference:
   period: 0.1
 startup:
   method: mam
+  # beyond the thesis: find the pole pair at the lower end stop (core/homing.py); MAM alone
+  # gets it right in ~70 % of the starts (S-MAM1), and a wrong pole pair shifts every target
+  homing: true

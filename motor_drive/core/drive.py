@@ -12,6 +12,8 @@ import math
 
 from motor_drive.core.control.position import ControllerConfig, PositionController
 from motor_drive.core.ekf import EkfConfig, make_ekf
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.homing import Homing
 from motor_drive.core.linear_pmsm import LinearPmsmParams
 from motor_drive.core.lock_monitor import LockMonitor, LockMonitorConfig
 from motor_drive.core.plant import MeasurementSample
@@ -52,15 +54,29 @@ class CommandSample:
     u_d: float = 0.0
     u_q: float = 0.0
     position_ref: float = 0.0
+    start_up: bool = False      # a sample of the start-up sequence (homing), not the run's
+    home_shift: float = None    # homing ended here: add this to the position estimate (m)
 
 
 class DriveEstimator:
     """EKF + lock monitor; ``step(measurement)`` returns the posterior of that sample."""
 
     def __init__(self, model: LinearPmsmParams, ekf: EkfConfig, monitor: LockMonitorConfig,
-                 T_s: float, x0: float, x0_std: float = 0.0) -> None:
+                 T_s: float, x0: float, x0_std: float = 0.0, homing: bool = False) -> None:
+        self.model = model
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
+        # before homing the estimate may be whole periods off: no travel check until shift
+        self.monitor.travel_check = not homing
+
+    def shift(self, dx: float) -> None:
+        """Apply the homing correction: dx whole pole periods (m); then check the travel."""
+        n = dx / self.model.pole_period
+        if abs(n - round(n)) > 1e-6:
+            raise ConfigError(f'position shift {dx} m is not a whole number of pole '
+                              f'periods ({self.model.pole_period} m): theta_e would jump')
+        self.ekf.shift_position(dx)
+        self.monitor.travel_check = True
 
     def reset(self, position: float, position_std: float = 0.0) -> None:
         """Re-initialise at a known position (m), Persson §4.9."""
@@ -94,15 +110,19 @@ class DriveController:
     """
     Position controller with explicit fault latching: a fault disables the output.
 
-    ``step(meas, est, x_ref)`` returns the command for sample k. With encoder feedback
-    (sensored runs, L-S1) ``est`` may be None.
+    ``step(meas, est, reference)`` returns the command for sample k, ``reference(t)`` the
+    position reference at scenario time t (m). With encoder feedback (sensored runs, L-S1)
+    ``est`` may be None. With ``homing`` (a StartupConfig) the first samples home the
+    axis (core.homing); the scenario's time starts at the sample after.
     """
 
     def __init__(self, model: LinearPmsmParams, cfg: ControllerConfig, T_s: float,
-                 u_max: float) -> None:
+                 u_max: float, homing=None) -> None:
         self.model = model
         self.cfg = cfg
         self.core = PositionController(model, cfg, T_s, u_max)
+        self.homing = Homing(homing, model, cfg, T_s, u_max) if homing is not None else None
+        self.t0 = None            # measurement time of the scenario's first sample (s)
         self.fault = ''
 
     def trip(self, reason: str) -> None:
@@ -121,7 +141,12 @@ class DriveController:
         return CommandSample(k=k, u_ab=(0.0, 0.0), enabled=False, fault=self.fault,
                              position_ref=x_ref)
 
-    def step(self, meas: MeasurementSample, est, x_ref: float) -> CommandSample:
+    @property
+    def homing_active(self) -> bool:
+        """True while the start-up's homing move runs."""
+        return self.homing is not None and self.homing.active and not self.fault
+
+    def step(self, meas: MeasurementSample, est, reference) -> CommandSample:
         """Return the voltage command of sample k."""
         if self.cfg.feedback == 'encoder':
             x_p, v_p = meas.encoder_position, meas.encoder_velocity
@@ -130,11 +155,31 @@ class DriveController:
             if est.status != STATUS_TRACKING:
                 self.trip(f'estimator: {est.fault or "not tracking"}')
             x_p, v_p, theta = est.x[3], est.x[2], est.theta_e
+        if self.homing_active:
+            return self._home(meas, theta, v_p, x_p)
+        if self.t0 is None:
+            self.t0 = meas.t
+        x_ref = reference(meas.t - self.t0)
         if not math.isfinite(x_ref):
             self.trip(f'position reference is not finite ({x_ref})')
         if self.fault:
             return self.disabled(meas.k, x_ref)
         out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref)
-        return CommandSample(k=meas.k, u_ab=out.u_ab, enabled=True, fault='', theta_e=theta,
+        return self._command(meas.k, out, theta, x_ref)
+
+    def _home(self, meas, theta: float, v_p: float, x_p: float) -> CommandSample:
+        h = self.homing
+        out = h.step(meas.i_ab, theta, v_p, x_p)
+        if h.active:
+            return self._command(meas.k, out, theta, h.x_ref, start_up=True)
+        if not h.ok:
+            self.trip(f'start-up failed: {h.reason}')
+            return dataclasses.replace(self.disabled(meas.k, h.x_ref), start_up=True)
+        return self._command(meas.k, out, theta, h.x_ref, start_up=True, home_shift=h.shift)
+
+    @staticmethod
+    def _command(k: int, out, theta: float, x_ref: float, **extra) -> CommandSample:
+        return CommandSample(k=k, u_ab=out.u_ab, enabled=True, fault='', theta_e=theta,
                              i_d=out.i_d, i_q=out.i_q, i_d_ref=out.i_d_ref,
-                             i_q_ref=out.i_q_ref, u_d=out.u_d, u_q=out.u_q, position_ref=x_ref)
+                             i_q_ref=out.i_q_ref, u_d=out.u_d, u_q=out.u_q,
+                             position_ref=x_ref, **extra)

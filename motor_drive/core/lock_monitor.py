@@ -47,6 +47,7 @@ class LockMonitor:
         self.cfg = cfg
         self.x_min = x_min - cfg.travel_margin
         self.x_max = x_max + cfg.travel_margin
+        self.travel_check = True      # off while homing: the pole pair is not known yet
         self.reset()
 
     def reset(self) -> None:
@@ -78,6 +79,6 @@ class LockMonitor:
                           f'{self.cfg.innovation_max} A: angle estimate inconsistent')
         elif abs(v_p) > self.cfg.v_max:
             self.fault = f'speed estimate {v_p:.2f} m/s beyond {self.cfg.v_max} m/s'
-        elif not self.x_min <= x_p <= self.x_max:
+        elif self.travel_check and not self.x_min <= x_p <= self.x_max:
             self.fault = f'position estimate {x_p * 1e3:.1f} mm outside the travel'
         return self.fault

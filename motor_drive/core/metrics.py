@@ -66,7 +66,7 @@ def summarise(trace, pole_period: float) -> dict:
     lost_truth = bool(np.any(np.abs(ang_err) > math.pi / 2))
     out = {
         'samples': int(len(t)),
-        'duration_s': float(t[-1] + (t[1] - t[0])) if len(t) > 1 else 0.0,
+        'duration_s': float(t[-1] - t[0] + (t[1] - t[0])) if len(t) > 1 else 0.0,
         'final_position_error_mm': 1e3 * max(finals) if finals else float('nan'),
         'final_position_errors_mm': [1e3 * e for e in finals],
         'max_position_error_moving_mm': 1e3 * float(np.max(np.abs(est_err[moving])))

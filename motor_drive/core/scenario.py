@@ -23,11 +23,11 @@ from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.profiles import make_profile, ReferenceConfig
 from motor_drive.core.standstill.mam import ReferenceTable
 from motor_drive.core.standstill.mam_physics import MamPhysicsConfig
-from motor_drive.core.startup import detect, home, StartupConfig
+from motor_drive.core.startup import detect, StartupConfig, with_homing
 from motor_drive.core.trace import Trace
 
 __all__ = ['RunConfig', 'ModelError', 'DriveConfig', 'load_scenario', 'run_in_process',
-           'config_dir']
+           'config_dir', 'build_blocks', 'drive_estimator', 'drive_controller']
 
 
 def config_dir() -> pathlib.Path:
@@ -133,16 +133,24 @@ def load_scenario(path, overrides: dict = None) -> DriveConfig:
         raise ConfigError(f'{path}: {exc}') from None
 
 
+def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
+    """The drive's EKF + lock monitor for ``cfg`` (graph node and in-process alike)."""
+    return DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
+                          cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing)
+
+
+def drive_controller(cfg: DriveConfig) -> DriveController:
+    """The drive's controller for ``cfg``, with the start-up's homing move if configured."""
+    return DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s, cfg.inverter.u_max,
+                           cfg.startup if cfg.startup.homing else None)
+
+
 def build_blocks(cfg: DriveConfig):
     """Return (plant, estimator, controller, reference) for a run, fresh and seeded."""
     rng = np.random.default_rng(cfg.run.seed)
     plant = SimulatedPlant(LinearPmsm(cfg.motor), cfg.inverter, cfg.sensor, cfg.load,
                            cfg.run.x0, rng)
-    model, T_s = cfg.drive_model, cfg.drive_T_s
-    estimator = DriveEstimator(model, cfg.ekf, cfg.monitor, T_s,
-                               cfg.run.x0 + cfg.run.estimate_offset)
-    controller = DriveController(model, cfg.controller, T_s, cfg.inverter.u_max)
-    return plant, estimator, controller, make_profile(cfg.reference)
+    return plant, drive_estimator(cfg), drive_controller(cfg), make_profile(cfg.reference)
 
 
 def start_up(cfg: DriveConfig, plant, estimator, controller):
@@ -164,14 +172,6 @@ def start_up(cfg: DriveConfig, plant, estimator, controller):
         controller.trip(f'standstill detection failed: {result.reason}')
         return result
     estimator.reset(result.position, result.position_std)
-    if cfg.startup.homing:
-        ok, reason, duration, shift = home(cfg.startup, plant, estimator, cfg.drive_model,
-                                           cfg.controller, cfg.inverter.u_max)
-        result = dataclasses.replace(result, ok=ok, reason=reason,
-                                     position=result.position + shift,
-                                     duration=result.duration + duration)
-        if not ok:
-            controller.trip(f'start-up failed: {reason}')
     return result
 
 
@@ -179,22 +179,28 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
     """
     Run the scenario with the core blocks only (no DDS), in the graph's order.
 
-    ``progress(k, n)`` is called every 1000 samples when given.
+    The trace holds the scenario's samples; those of the start-up (DC alignment, homing)
+    only count in ``trace.start_up_samples``. ``progress(k, n)`` is called every 1000
+    samples when given.
     """
     plant, estimator, controller, reference = build_blocks(cfg)
     startup = start_up(cfg, plant, estimator, controller)
-    t0 = plant.k * cfg.inverter.T_s           # the scenario's time starts after detection
     n = cfg.n_samples
     trace = Trace(n)
-    trace.startup = startup
-    for k in range(n):
+    while trace.n < n:
         meas = plant.measure()
         truth = plant.truth()
         est = estimator.step(meas)
-        cmd = controller.step(meas, est, reference(meas.t - t0))
+        cmd = controller.step(meas, est, reference)
+        if cmd.home_shift is not None:
+            estimator.shift(cmd.home_shift)
         plant.apply(cmd.u_ab, cmd.enabled)
-        trace.record(meas, truth, est, cmd)
+        if cmd.start_up:
+            trace.start_up_samples += 1
+        else:
+            trace.record(meas, truth, est, cmd)
+            if progress is not None and trace.n % 1000 == 1:
+                progress(trace.n - 1, n)
         plant.advance()
-        if progress is not None and k % 1000 == 0:
-            progress(k, n)
+    trace.startup = with_homing(startup, controller.homing)
     return trace

@@ -17,7 +17,7 @@ from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam import estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
 
-__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'home']
+__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'with_homing']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,8 +63,10 @@ class StartupResult:
     theta_e: float            # rad
     polarity_resolved: bool
     measurements: int
-    duration: float           # s
+    duration: float           # s, of the detection
     travel: float             # m
+    homing_duration: float = 0.0    # s (core.homing), 0 without homing
+    homing_shift: float = 0.0       # m, whole periods added to the detected position
 
 
 def mam_result(cfg: StartupConfig, u: dict, table: ReferenceTable, model) -> StartupResult:
@@ -110,48 +112,10 @@ def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
     raise ConfigError(f'startup.method = {cfg.method!r}: nothing to detect')
 
 
-def home(cfg: StartupConfig, plant, estimator, model, controller_cfg, u_max: float) -> tuple:
-    """
-    Find the pole pair: move sensorless to the lower end stop and correct whole periods.
-
-    MAM and DC alignment know theta_e, but not which period the glider is in. The end
-    stop is an index (Persson §4.9 asks for one): drive towards it at ``homing_speed`` with
-    ``homing_current``, detect the stall (speed estimate below 2 mm/s for 20 ms while the
-    reference is beyond the stop), then shift the estimate by the whole periods that put
-    it on x_min. Returns (ok, reason, duration in s, shift in m).
-    """
-    from motor_drive.core.control.position import PositionController
-    T_s = plant.inverter.T_s
-    ctl_cfg = dataclasses.replace(controller_cfg, i_max=cfg.homing_current,
-                                  hold_current=min(controller_cfg.hold_current,
-                                                   cfg.homing_current))
-    ctl = PositionController(model, ctl_cfg, T_s, u_max)
-    # the estimate may be whole periods off: no travel check until the shift
-    monitor = estimator.monitor
-    travel = monitor.x_min, monitor.x_max
-    monitor.x_min, monitor.x_max = -math.inf, math.inf
-    x_ref = estimator.ekf.x_list()[3]
-    still = 0
-    n_still = int(round(0.02 / T_s))
-    try:
-        for k in range(int(round(cfg.homing_timeout / T_s))):
-            meas = plant.measure()
-            est = estimator.step(meas)
-            if est.fault:
-                return False, f'homing: {est.fault}', (k + 1) * T_s, 0.0
-            # the reference runs ahead at homing_speed, at most 5 mm beyond the estimate
-            x_ref = max(x_ref - cfg.homing_speed * T_s, est.x[3] - 0.005)
-            out = ctl.step(meas.i_ab, est.theta_e, est.x[2], est.x[3], x_ref)
-            plant.apply(out.u_ab, True)
-            plant.advance()
-            pushing = x_ref < est.x[3] - 0.002
-            still = still + 1 if (pushing and abs(est.x[2]) < 2e-3) else 0
-            if still >= n_still:
-                x_hat = estimator.ekf.x_list()[3]
-                n = round((x_hat - model.x_min) / model.pole_period)
-                shift = -n * model.pole_period
-                estimator.ekf.shift_position(shift)
-                return True, '', (k + 1) * T_s, shift
-    finally:
-        monitor.x_min, monitor.x_max = travel
-    return False, f'homing: no stall within {cfg.homing_timeout} s', cfg.homing_timeout, 0.0
+def with_homing(result: StartupResult, homing) -> StartupResult:
+    """Return the start-up result including the homing move (core.homing.Homing)."""
+    if result is None or homing is None or not result.ok:
+        return result
+    reason = 'homing did not end' if homing.active else homing.reason
+    return dataclasses.replace(result, ok=homing.ok, reason=reason,
+                               homing_duration=homing.duration, homing_shift=homing.shift)

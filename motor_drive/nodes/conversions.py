@@ -116,6 +116,7 @@ def command_to_msgs(c: CommandSample, t: float, frame: str, source: str,
     cmd.enabled = c.enabled
     cmd.source = source
     cmd.fault = c.fault
+    cmd.start_up = c.start_up
     dq = msgs[1] or DqCurrents()
     dq.header = cmd.header
     dq.k = c.k

@@ -2,20 +2,22 @@
 ekf_estimator: stator-frame EKF (Persson §4.6) on the measurement stream.
 
 Publishes ``estimator_state`` for every measurement k, ``joint_states`` for robot stacks,
-and serves ``~/reset`` (ResetEstimator). A malformed measurement or a skipped/stale sample
+and serves ``~/reset`` (ResetEstimator) and ``~/shift`` (ShiftEstimate, the homing
+correction). A malformed measurement or a skipped/stale sample
 index is reported and marks the estimate LOST, so the controller disables its output.
 """
 
 import dataclasses
 
 from motor_drive_msgs.msg import EstimatorState, Measurement, StandstillResult
-from motor_drive_msgs.srv import ResetEstimator
+from motor_drive_msgs.srv import ResetEstimator, ShiftEstimate
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from motor_drive.core.config import check_fields, spec
-from motor_drive.core.drive import DriveEstimator, STATUS_LOST
-from motor_drive.core.scenario import DriveConfig
+from motor_drive.core.drive import STATUS_LOST
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.scenario import drive_estimator, DriveConfig
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
 from motor_drive.nodes.params import declare_config
@@ -51,8 +53,7 @@ class EkfEstimatorNode(Node):
         cfg = declare_config(self, DriveConfig, DriveConfig())
         self.settings = declare_config(self, EkfEstimatorSettings, EkfEstimatorSettings(),
                                        prefix='node.')
-        self.estimator = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
-                                        cfg.run.x0 + cfg.run.estimate_offset)
+        self.estimator = drive_estimator(cfg)
         self.last_k = None
         self.initialised = not self.settings.require_standstill
         self.last_msg = None          # answer to a re-sent measurement
@@ -63,6 +64,7 @@ class EkfEstimatorNode(Node):
         self.pub_joint = self.create_publisher(JointState, 'joint_states', STATUS)
         self.create_subscription(Measurement, 'measurement', self.on_measurement, LOCKSTEP)
         self.create_service(ResetEstimator, '~/reset', self.on_reset)
+        self.create_service(ShiftEstimate, '~/shift', self.on_shift)
         self.create_subscription(StandstillResult, 'standstill_result', self.on_standstill,
                                  RESULT_QOS)
         self.diag.set(OK, f'ready ({cfg.ekf.implementation} EKF, convention '
@@ -73,6 +75,19 @@ class EkfEstimatorNode(Node):
         self.fault = ''
         self.diag.set(OK, f'reset at {request.position * 1e3:.2f} mm')
         response.success, response.message = True, 'reset'
+        return response
+
+    def on_shift(self, request, response):
+        """Homing correction from the controller, before the next sample (core.homing)."""
+        try:
+            self.estimator.shift(request.shift)
+        except ConfigError as exc:
+            response.success, response.message = False, str(exc)
+            self.diag.set(ERROR, f'shift refused: {exc}')
+            return response
+        self.diag.set(self.diag.level, f'homed: position estimate shifted by '
+                      f'{1e3 * request.shift:.2f} mm')
+        response.success, response.message = True, 'shifted'
         return response
 
     def on_standstill(self, msg: StandstillResult) -> None:

@@ -73,7 +73,8 @@ class InverterSimNode(Node):
         self.settings = declare_config(self, InverterSimSettings, InverterSimSettings(),
                                        prefix='node.')
         self.plant, *_ = build_blocks(self.cfg)
-        self.n_samples = self.cfg.n_samples
+        self.n_samples = self.cfg.n_samples     # of the scenario, after the start-up
+        self.start_up_samples = 0       # commanded as start-up (homing): not counted
         self.finished = False
         self.running = False
         self.missed_deadlines = 0
@@ -213,6 +214,7 @@ class InverterSimNode(Node):
             return
         if fault and self.diag.level == OK:
             self.diag.set(WARN, f'output disabled by {msg.source}: {fault}')
+        self.start_up_samples += bool(msg.start_up)
         if self.settings.mode == 'realtime':
             self._pending = (u_ab, enabled)
             self.loop_closed = True
@@ -241,10 +243,11 @@ class InverterSimNode(Node):
         self.diag.tick(lambda: {'k': self.plant.k, 'missed_deadlines': self.missed_deadlines,
                                 'resends': self.resends,
                                 'voltage_limited': self.plant.voltage_limited})
-        if self.plant.k >= self.n_samples:
+        if self.plant.k >= self.n_samples + self.start_up_samples:
             self.running = False
             self.finished = True
             self.diag.set(OK, f'finished: {self.n_samples} samples', k=self.plant.k,
+                          start_up_samples=self.start_up_samples,
                           missed_deadlines=self.missed_deadlines, resends=self.resends)
             return
         self.publish_sample()

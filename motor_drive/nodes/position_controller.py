@@ -4,7 +4,9 @@ position_controller: LQ position + PI current control (Persson §6.5.2) on the e
 Pairs ``measurement`` k with ``estimator_state`` k, publishes ``voltage_command`` k and
 ``dq_currents`` k. Faults (lost lock, silent estimator, bad input) latch the output
 disabled; ``~/clear_fault`` re-enables it. ``position_command`` (std_msgs/Float64, m)
-overrides the configured reference profile.
+overrides the configured reference profile. With ``startup.homing`` the first samples home
+the axis (core.homing); when the stall is found, the estimator's ``~/shift`` applies the
+correction before this node answers that sample, so sample k+1 is estimated homed.
 """
 
 import dataclasses
@@ -12,15 +14,15 @@ import math
 import time
 
 from motor_drive_msgs.msg import DqCurrents, EstimatorState, Measurement, VoltageCommand
+from motor_drive_msgs.srv import ShiftEstimate
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
-from motor_drive.core.drive import DriveController
 from motor_drive.core.profiles import make_profile
-from motor_drive.core.scenario import DriveConfig
+from motor_drive.core.scenario import drive_controller, DriveConfig
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
 from motor_drive.nodes.params import declare_config, read_config
@@ -56,8 +58,7 @@ class PositionControllerNode(Node):
         self.settings = declare_config(self, PositionControllerSettings,
                                        PositionControllerSettings(), prefix='node.')
         cfg = self.cfg
-        self.controller = DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s,
-                                          cfg.inverter.u_max)
+        self.controller = drive_controller(cfg)
         self.reference = make_profile(cfg.reference)
         self.commanded = None
         self.sensored = cfg.controller.feedback == 'encoder'
@@ -65,6 +66,7 @@ class PositionControllerNode(Node):
         self.est = {}           # k -> estimate
         self.last_k = -1
         self.last_msgs = None         # answer to a re-sent measurement
+        self.shifting = None          # command held until ~/shift answers (end of homing)
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.pub_cmd = self.create_publisher(VoltageCommand, 'voltage_command', LOCKSTEP)
         self.pub_dq = self.create_publisher(DqCurrents, 'dq_currents', LOCKSTEP)
@@ -75,6 +77,7 @@ class PositionControllerNode(Node):
         self.create_subscription(Float64, 'position_command', self.on_position_command,
                                  STATUS)
         self.create_service(Trigger, '~/clear_fault', self.on_clear_fault)
+        self.shift_client = self.create_client(ShiftEstimate, 'ekf_estimator/shift')
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, K_q = '
@@ -83,10 +86,10 @@ class PositionControllerNode(Node):
     def on_parameters_set(self, _params) -> None:
         """Rebuild controller and profile from the (already validated) new values."""
         self.cfg = read_config(self, DriveConfig, DriveConfig())
-        fault = self.controller.fault
-        self.controller = DriveController(self.cfg.drive_model, self.cfg.controller,
-                                          self.cfg.drive_T_s, self.cfg.inverter.u_max)
-        self.controller.fault = fault
+        old = self.controller
+        self.controller = drive_controller(self.cfg)
+        self.controller.fault, self.controller.t0 = old.fault, old.t0
+        self.controller.homing = old.homing       # a homing move in progress goes on
         self.reference = make_profile(self.cfg.reference)
         self.diag.set(self.diag.level, f're-tuned: i_max {self.cfg.controller.i_max} A, '
                       f'K_q = [{self.controller.core.K_q[0]:.1f}, '
@@ -137,21 +140,51 @@ class PositionControllerNode(Node):
         self.est[est.k] = est
         self.try_step(est.k)
 
+    def reference_at(self, t: float) -> float:
+        """Position reference at scenario time t: the last position_command, or the profile."""
+        return self.commanded if self.commanded is not None else self.reference(t)
+
     def try_step(self, k: int) -> None:
-        if k not in self.meas:
+        if k not in self.meas or self.shifting is not None:
             return
         est = self.est.pop(k, None)
         if est is None and not self.sensored and not self.controller.fault:
             return                      # wait for the estimate of this sample
         meas, _ = self.meas.pop(k)
-        x_ref = self.commanded if self.commanded is not None else self.reference(meas.t)
         if est is None and not self.sensored:
-            cmd = self.controller.disabled(k, x_ref)
+            cmd = self.controller.disabled(k)
         else:
-            cmd = self.controller.step(meas, est, x_ref)
+            cmd = self.controller.step(meas, est, self.reference_at)
         if cmd.fault and self.diag.level != ERROR:
             self.diag.set(ERROR, f'output disabled: {cmd.fault}')
-        self.publish(cmd, meas.t)
+        if cmd.home_shift is not None:
+            self.shift_estimate(cmd, meas.t)
+        else:
+            self.publish(cmd, meas.t)
+
+    def shift_estimate(self, cmd, t: float) -> None:
+        """End of homing at sample k: shift the estimate, then answer k (lock-step order)."""
+        if not self.shift_client.service_is_ready():
+            self.fail_homing(cmd.k, t, 'ekf_estimator/shift not available')
+            return
+        self.shifting = cmd
+        future = self.shift_client.call_async(ShiftEstimate.Request(shift=cmd.home_shift))
+        future.add_done_callback(lambda f: self.on_shifted(f, cmd, t))
+
+    def on_shifted(self, future, cmd, t: float) -> None:
+        self.shifting = None
+        resp = future.result()
+        if resp is None or not resp.success:
+            self.fail_homing(cmd.k, t, resp.message if resp else 'no answer')
+            return
+        self.diag.set(self.diag.level, f'homed in {self.controller.homing.duration:.3f} s: '
+                      f'estimate shifted by {1e3 * cmd.home_shift:.2f} mm')
+        self.publish(cmd, t)
+
+    def fail_homing(self, k: int, t: float, reason: str) -> None:
+        self.controller.trip(f'homing correction refused: {reason}')
+        self.diag.set(ERROR, f'output disabled: {self.controller.fault}')
+        self.publish(self.controller.disabled(k), t)
 
     def publish(self, cmd, t: float) -> None:
         self.last_k = cmd.k
@@ -161,9 +194,9 @@ class PositionControllerNode(Node):
         self.pub_cmd.publish(msg)       # the loop's message first
         self.pub_dq.publish(dq)
         self.last_msgs = (msg, dq)
-        if self.est:
-            for k in [k for k in self.est if k <= cmd.k]:
-                del self.est[k]
+        for pending in (self.est, self.meas):     # re-sent copies of answered samples
+            for k in [k for k in pending if k <= cmd.k]:
+                del pending[k]
         self.diag.tick(lambda: {'k': cmd.k, 'enabled': cmd.enabled})
 
     def fail(self, k: int, reason: str) -> None:

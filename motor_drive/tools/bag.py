@@ -76,7 +76,7 @@ TOPIC_TYPES = {
 
 
 def read_trace(path, namespace: str = '') -> Trace:
-    """Rebuild the run's Trace from a bag (samples present on every loop topic)."""
+    """Rebuild the run's Trace from a bag (scenario samples present on every loop topic)."""
     ts = typestore()
     by_topic = {name: {} for name in TOPIC_TYPES}
     prefix = namespace.rstrip('/') + '/' if namespace else '/'
@@ -86,7 +86,11 @@ def read_trace(path, namespace: str = '') -> Trace:
             msg = ts.deserialize_cdr(raw, conn.msgtype)
             by_topic[conn.topic[len(prefix):]][int(msg.k)] = msg
     ks = sorted(set.intersection(*(set(v) for v in by_topic.values())))
+    # the start-up's samples (homing) are not the scenario's: counted, as in run_in_process
+    start_up = [k for k in ks if by_topic['voltage_command'][k].start_up]
+    ks = [k for k in ks if not by_topic['voltage_command'][k].start_up]
     trace = Trace(len(ks))
+    trace.start_up_samples = len(start_up)
     d = trace.data
     for i, k in enumerate(ks):
         m, tr = by_topic['measurement'][k], by_topic['plant_truth'][k]

@@ -10,6 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from motor_drive_msgs.msg import (DqCurrents, EstimatorState, Measurement, PlantTruth,
                                   StandstillResult, VoltageCommand)
 import rclpy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -47,6 +48,15 @@ def sample_index(cdr: bytes) -> int:
     return struct.unpack_from(endian + 'Q', cdr, pos)[0]
 
 
+def finished_at(cdr: bytes):
+    """Return the last sample index if this /diagnostics says inverter_sim finished, else None."""
+    for st in deserialize_message(cdr, DiagnosticArray).status:
+        if st.name.endswith('inverter_sim') and st.message.startswith('finished'):
+            values = {kv.key: kv.value for kv in st.values}
+            return int(values['k']) - 1
+    return None
+
+
 def _on_sigterm(_signum, _frame):
     raise KeyboardInterrupt
 
@@ -62,7 +72,8 @@ def spin_until(executor, done, timeout: float) -> bool:
 def record(bag_path, n_samples: int, start_processes, progress: bool = True,
            timeout: float = 600.0, prepare=None) -> dict:
     """
-    Subscribe to every topic, start the nodes, record until command n-1 arrives.
+    Subscribe to every topic, start the nodes, record until the inverter has finished and
+    its last command arrived (n samples of the scenario plus those of the start-up).
 
     The nodes come up with inverter_sim waiting; its ``~/start`` is called once every loop
     topic's publisher is matched to the recorder, so the bag misses no sample.
@@ -77,7 +88,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     rclpy.init(context=context)
     node = rclpy.create_node('motor_drive_recorder', context=context)
     writer = BagWriter(bag_path)
-    state = {'k': -1, 't_first': None}
+    state = {'k': -1, 't_first': None, 'end_k': None}
     last_k = {topic: -1 for topic, _cls, qos in TOPICS if qos is LOCKSTEP}
 
     def make_cb(topic):
@@ -89,6 +100,8 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
                 state['k'] = last_k[topic]
             elif topic == '/measurement' and state['t_first'] is None:
                 state['t_first'] = time.monotonic()
+            elif topic == '/diagnostics' and state['end_k'] is None:
+                state['end_k'] = finished_at(data)
         return cb
 
     loop_subs = []
@@ -124,7 +137,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
                         reason = why
                         break
                 start_future = start.call_async(Trigger.Request())
-            if state['k'] >= n_samples - 1:
+            if state['end_k'] is not None and state['k'] >= state['end_k']:
                 completed, reason = True, 'finished'
                 break
             dead = procs.dead()
@@ -137,8 +150,10 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
             if progress and now - t_print > 1.0:
                 t_print = now
                 rate = _rate(state, now)
-                print(f'\r  sample {state["k"] + 1}/{n_samples} '
-                      f'({100.0 * (state["k"] + 1) / n_samples:5.1f} %), {rate:6.0f} samples/s',
+                k = state['k'] + 1
+                done = (f'{100.0 * k / n_samples:5.1f} %' if k <= n_samples
+                        else 'with the start-up\'s samples')
+                print(f'\r  sample {k}/{n_samples} ({done}), {rate:6.0f} samples/s',
                       end='', file=sys.stderr, flush=True)
         # drain what is still queued for the recorder (bounded)
         t_end = time.monotonic()

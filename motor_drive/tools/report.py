@@ -8,7 +8,7 @@ import numpy as np
 from motor_drive.core.metrics import summarise
 from motor_drive.core.transforms import wrap_angle
 
-__all__ = ['write_report', 'format_report']
+__all__ = ['write_report', 'format_report', 'startup_summary', 'format_startup']
 
 KEYS = (('final_position_error_mm', 'final position error', 'mm'),
         ('max_position_error_moving_mm', 'max position estimation error, moving', 'mm'),
@@ -28,6 +28,25 @@ def format_report(name: str, summary: dict) -> str:
         lines.append(f'  {text:42s} {v:.3f} {unit}' if not isinstance(v, bool)
                      else f'  {text:42s} {v}')
     return '\n'.join(lines)
+
+
+def startup_summary(r, x0: float) -> dict:
+    """The start-up's entry of summary.json from a core.startup.StartupResult."""
+    return {'true_x0_m': x0, 'method': r.method, 'ok': r.ok, 'reason': r.reason, 'position_m': r.position,
+            'position_std_m': r.position_std, 'theta_e_rad': r.theta_e,
+            'polarity_resolved': r.polarity_resolved, 'measurements': r.measurements,
+            'duration_s': r.duration, 'homing_s': r.homing_duration,
+            'homing_shift_m': r.homing_shift}
+
+
+def format_startup(su: dict) -> str:
+    """One line on the start-up of a run (``summary['startup']``)."""
+    state = 'ok' if su['ok'] else 'REFUSED: ' + su['reason']
+    homing = (f'; homing {su["homing_s"]:.3f} s' if su.get('homing_s') else '')
+    return (f'start-up ({su["method"]}): {state}; detected {1e3 * su["position_m"]:.2f} mm '
+            f'+- {1e3 * su["position_std_m"]:.2f} mm, theta_e {su["theta_e_rad"]:.3f} rad, '
+            f'{su["measurements"]} measurements, {1e3 * su["duration_s"]:.0f} ms{homing} '
+            f'(true start {1e3 * su["true_x0_m"]:.2f} mm)')
 
 
 def plot(trace, path, title: str) -> None:

@@ -14,7 +14,8 @@ import yaml
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import load_scenario, run_in_process
-from motor_drive.tools.report import format_report, write_report
+from motor_drive.tools.report import format_report, format_startup, startup_summary, \
+    write_report
 from motor_drive.tools.scenarios import resolve_scenario, scenario_names
 
 __all__ = ['main', 'parse_overrides']
@@ -46,7 +47,10 @@ def run_one(name: str, out_root: pathlib.Path, overrides: dict, make_plot: bool,
     wall = time.perf_counter() - t0
     if not quiet:
         print(file=sys.stderr)
-    extra = {'wall_time_s': wall, 'realtime_factor': cfg.run.duration / wall}
+    simulated = (trace.n + trace.start_up_samples) * cfg.inverter.T_s
+    extra = {'wall_time_s': wall, 'realtime_factor': simulated / wall}
+    if trace.startup is not None:
+        extra['startup'] = startup_summary(trace.startup, cfg.run.x0)
     return write_report(trace, out_root / path.stem, cfg, extra, make_plot)
 
 
@@ -64,6 +68,8 @@ def main(argv=None) -> int:
         overrides = parse_overrides(args.set)
         for name in names:
             s = run_one(name, args.out, overrides, not args.no_plot)
+            if s.get('startup'):
+                print(format_startup(s['startup']))
             print(format_report(f'{s["scenario"]} (in-process)', s))
             print(f'  {"speed":42s} {s["realtime_factor"]:.2f} x real time')
     except ConfigError as exc:

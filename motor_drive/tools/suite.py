@@ -159,12 +159,15 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     if bag.exists():
         shutil.rmtree(bag)      # a re-run replaces the previous run in the same directory
     mam = cfg.startup.method == 'mam'
-    if cfg.startup.method == 'dc_alignment' or cfg.startup.homing:
-        raise ConfigError('startup.method = dc_alignment and startup.homing run in-process '
-                          'only so far (motor_drive_scenario); the graph offers known and mam')
+    if cfg.startup.method == 'dc_alignment':
+        raise ConfigError('startup.method = dc_alignment runs in-process only '
+                          '(motor_drive_scenario); the graph offers known and mam')
     result = record(bag, cfg.n_samples, lambda: Processes(out, params, env, composed, mam),
                     progress=progress, timeout=timeout, prepare=mam_startup if mam else None)
     trace = read_trace(bag)
+    if result.get('startup'):
+        result['startup'].update(true_x0_m=cfg.run.x0,
+                                 homing_s=trace.start_up_samples * cfg.inverter.T_s)
     inverter = read_diagnostics(bag).get('/inverter_sim', (0, '', {}))[2]
     extra = {'completed': result['completed'], 'stop_reason': result['reason'],
              'startup': result.get('startup'),
@@ -208,16 +211,12 @@ def main(argv=None) -> int:
         write_params(cfg, args.write_params, args.mode, args.realtime_rate, autostart=True)
         return 0
     out = args.out or pathlib.Path('runs') / path.stem
-    from motor_drive.tools.report import format_report
+    from motor_drive.tools.report import format_report, format_startup
     summary = run_suite(cfg, out, args.domain_id, args.mode, args.realtime_rate,
                         make_plot=not args.no_plot, composed=args.composed)
     shape = 'one process' if args.composed else 'one process per node'
-    su = summary.get('startup')
-    if su:
-        print(f'start-up ({su["method"]}): {"ok" if su["ok"] else "REFUSED: " + su["reason"]}; '
-              f'position {1e3 * su["position_m"]:.2f} mm +- {1e3 * su["position_std_m"]:.2f} mm, '
-              f'theta_e {su["theta_e_rad"]:.3f} rad, {su["measurements"]} measurements, '
-              f'{1e3 * su["duration_s"]:.0f} ms (true start {1e3 * cfg.run.x0:.2f} mm)')
+    if summary.get('startup'):
+        print(format_startup(summary['startup']))
     if 'samples' in summary:
         print(format_report(f'{cfg.run.name} (ROS 2 graph, {args.mode}, {shape})', summary))
     print(f'  graph speed {summary["graph_samples_per_s"]:.0f} samples/s; '

@@ -134,8 +134,8 @@ def sweep_startup(args) -> dict:
         tr = run_in_process(dataclasses.replace(cfg, run=run))
         s = summarise(tr, mp.pole_period)
         detected += tr.startup.ok
-        t_startup.append(tr.startup.duration)
-        abs_right += abs(tr.startup.position - x0) < mp.pole_period / 4
+        t_startup.append(tr.startup.duration + tr.startup.homing_duration)
+        abs_right += abs(tr.startup.position + tr.startup.homing_shift - x0) < mp.pole_period / 4
         good = tr.startup.ok and not s['lock_lost']
         ok += good
         # the targets are absolute: a pole-pair error moves the whole stroke (or stalls

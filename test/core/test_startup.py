@@ -61,12 +61,46 @@ def test_homing_finds_the_pole_pair_that_mam_missed(cfg):
     the lower end stop corrects the estimate by whole periods and L-E2 reaches its targets.
     """
     start = dataclasses.replace(cfg.run, x0=0.0122, seed=1003)
-    plain = run_in_process(dataclasses.replace(cfg, run=start))
+    plain = run_in_process(dataclasses.replace(cfg, run=start, startup=dataclasses.replace(
+        cfg.startup, homing=False)))
     off = plain.startup.position - start.x0
     assert abs(off) > cfg.motor.pole_period / 2           # MAM alone: wrong pole pair
-    homed = run_in_process(dataclasses.replace(cfg, run=start, startup=dataclasses.replace(
-        cfg.startup, homing=True)))
-    assert homed.startup.ok
+    assert summarise(plain, cfg.motor.pole_period)['final_position_error_mm'] > 5.0
+    homed = run_in_process(dataclasses.replace(cfg, run=start))
+    assert cfg.startup.homing and homed.startup.ok
+    assert homed.start_up_samples > 0 and homed.n == cfg.n_samples
+    n = homed.startup.homing_shift / cfg.motor.pole_period
+    assert abs(n - round(n)) < 1e-9 and round(n) != 0     # whole periods, here needed
     s = summarise(homed, cfg.motor.pole_period)
     assert not s['lock_lost'] and s['final_position_error_mm'] < 1.0
     np.testing.assert_allclose(homed['x_hat'][0, 3], homed['x_true'][0], atol=1e-3)
+
+
+def test_homing_without_a_stall_keeps_the_drive_off(cfg):
+    """A homing move that finds no end stop in time trips the drive, and says why."""
+    short = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup,
+                                                                 homing_timeout=0.05))
+    trace = run_in_process(short)
+    assert not trace.startup.ok and 'no stall within 0.05 s' in trace.startup.reason
+    assert trace.start_up_samples == round(0.05 / cfg.inverter.T_s)
+    assert (trace['enabled'] == 0).all()
+
+
+def test_a_shift_that_is_not_whole_periods_is_refused(cfg):
+    _plant, estimator, *_ = build_blocks(cfg)
+    x = estimator.ekf.x_list()[3]
+    with pytest.raises(ConfigError, match='not a whole number of pole periods'):
+        estimator.shift(0.25 * cfg.motor.pole_period)
+    assert estimator.ekf.x_list()[3] == x
+    estimator.shift(-2 * cfg.motor.pole_period)
+    assert estimator.ekf.x_list()[3] == pytest.approx(x - 2 * cfg.motor.pole_period)
+
+
+def test_travel_check_waits_for_the_homing_shift(cfg):
+    """Before homing the estimate may lie whole periods outside the travel: not a fault."""
+    _plant, estimator, *_ = build_blocks(cfg)
+    assert not estimator.monitor.travel_check
+    assert estimator.monitor.check((0.0, 0.0), 0.0, cfg.motor.x_max + 0.05) == ''
+    estimator.shift(0.0)
+    assert 'outside the travel' in estimator.monitor.check((0.0, 0.0), 0.0,
+                                                           cfg.motor.x_max + 0.05)

@@ -26,6 +26,8 @@ def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
     assert summary['startup']['ok']
     assert summary['startup']['position_m'] == local.startup.position
     graph = read_trace(tmp_path / 'bag')
+    # homing (the default start-up) ran through the graph: same samples, same shift
+    assert cfg.startup.homing and graph.start_up_samples == local.start_up_samples > 0
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
 
 

@@ -1,0 +1,76 @@
+"""
+Sensorless homing: find the pole pair at the lower end stop (beyond the thesis).
+
+MAM and DC alignment know theta_e, but not which electrical period the glider is in. The
+end stop is an index (Persson §4.9 asks for one): drive towards it at ``homing_speed`` with
+``homing_current``, detect the stall (speed estimate below 2 mm/s for 20 ms while the
+reference is beyond the stop), then shift the estimate by the whole periods that put it on
+x_min. A whole-period shift leaves theta_e, and so the EKF's dynamics, unchanged.
+
+``Homing.step`` runs one sample; the drive controller owns it (DriveController), so the
+in-process runner and the position_controller node home the same way.
+"""
+
+import dataclasses
+
+from motor_drive.core.control.position import ControllerConfig, ControlOutput, PositionController
+
+__all__ = ['Homing', 'STALL_SPEED', 'STALL_TIME', 'LEAD_MAX']
+
+STALL_SPEED = 2e-3      # m/s: below this the glider counts as stalled ...
+STALL_TIME = 0.02       # s: ... for this long
+LEAD_MAX = 5e-3         # m: the reference runs at most this far beyond the estimate
+PUSHING = 2e-3          # m: reference beyond the estimate by this: pushing on the stop
+
+
+class Homing:
+    """
+    The homing move of a StartupConfig, one sample per ``step``.
+
+    State: ``active`` until it ends; then ``ok``, ``reason``, ``shift`` (m, whole pole
+    periods to add to the position estimate) and ``samples`` (its duration).
+    """
+
+    def __init__(self, startup, model, controller_cfg: ControllerConfig, T_s: float,
+                 u_max: float) -> None:
+        self.cfg = startup
+        self.model = model
+        cfg = dataclasses.replace(controller_cfg, i_max=startup.homing_current,
+                                  hold_current=min(controller_cfg.hold_current,
+                                                   startup.homing_current))
+        self.core = PositionController(model, cfg, T_s, u_max)
+        self.T_s = T_s
+        self.n_still = int(round(STALL_TIME / T_s))
+        self.n_max = int(round(startup.homing_timeout / T_s))
+        self.x_ref = None
+        self.still = 0
+        self.samples = 0
+        self.active = True
+        self.ok = False
+        self.reason = ''
+        self.shift = 0.0
+
+    def step(self, i_ab, theta_e: float, v_hat: float, x_hat: float) -> ControlOutput:
+        """Return the command of this sample; end the move on a stall or the timeout."""
+        self.samples += 1
+        if self.x_ref is None:
+            self.x_ref = x_hat
+        # the reference runs ahead at homing_speed, at most LEAD_MAX beyond the estimate
+        self.x_ref = max(self.x_ref - self.cfg.homing_speed * self.T_s, x_hat - LEAD_MAX)
+        out = self.core.step(i_ab, theta_e, v_hat, x_hat, self.x_ref)
+        pushing = self.x_ref < x_hat - PUSHING
+        self.still = self.still + 1 if (pushing and abs(v_hat) < STALL_SPEED) else 0
+        if self.still >= self.n_still:
+            n = round((x_hat - self.model.x_min) / self.model.pole_period)
+            self.finish(True, '', -n * self.model.pole_period)
+        elif self.samples >= self.n_max:
+            self.finish(False, f'homing: no stall within {self.cfg.homing_timeout} s')
+        return out
+
+    def finish(self, ok: bool, reason: str, shift: float = 0.0) -> None:
+        self.active, self.ok, self.reason, self.shift = False, ok, reason, shift
+
+    @property
+    def duration(self) -> float:
+        """Time spent homing (s)."""
+        return self.samples * self.T_s
