@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/MamMeasure.srv"
   "srv/Detect.srv"
   "srv/ShiftEstimate.srv"
+  "srv/CommandAuthority.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -4,6 +4,13 @@ inverter_sim: the simulated power stage and plant, owner of simulated time.
 Lock-step (default): publish measurement k (and truth, /clock), wait for the voltage
 command of k, apply it, integrate to k+1. Real-time: free-run at ``node.realtime_rate``
 samples per wall second, apply commands that arrived, count missed deadlines.
+
+Command authority (DESIGN.md §5) is explicit: ``~/command_authority`` (CommandAuthority.srv)
+hands it from the default owner (the position controller) to a claimant such as the
+standstill detector and back; ``command_authority`` (latched std_msgs/String) says who
+holds it. Commands of any other source are overridden (output off, the sample advances),
+the MAM front end serves only the holder, and an expired lease falls back to the default
+owner with the output off.
 """
 
 import dataclasses
@@ -11,11 +18,12 @@ import math
 import time
 
 from motor_drive_msgs.msg import Measurement, PlantTruth, StandstillResult, VoltageCommand
-from motor_drive_msgs.srv import MamMeasure
+from motor_drive_msgs.srv import CommandAuthority, MamMeasure
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
@@ -58,6 +66,10 @@ class InverterSimSettings:
         'samples', ge=1, le=10 ** 9))
     clock_every: int = dataclasses.field(default=10, metadata=spec(
         'samples', ge=1, le=10 ** 9, doc='publish /clock every N samples'))
+    default_source: str = dataclasses.field(default='position_controller', metadata=spec(
+        doc='owner of the command authority when nobody has claimed it'))
+    authority_lease: float = dataclasses.field(default=5.0, metadata=spec(
+        's', gt=0.0, le=3600.0, doc='default lease of a command-authority claim (wall time)'))
     frame_id: str = 'motor'
 
     def __post_init__(self) -> None:
@@ -89,6 +101,12 @@ class InverterSimNode(Node):
         self._start_requested = False
         self._standstill_ok = False
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
+        self.owner = self.settings.default_source
+        self._lease_until = math.inf
+        self.overridden_commands = 0
+        self.pub_authority = self.create_publisher(String, 'command_authority', RESULT_QOS)
+        self.pub_authority.publish(String(data=self.owner))
+        self.create_service(CommandAuthority, '~/command_authority', self.on_authority)
         self.pub_meas = self.create_publisher(Measurement, 'measurement', LOCKSTEP)
         self.pub_truth = self.create_publisher(PlantTruth, 'plant_truth', LOCKSTEP)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', STATUS)
@@ -110,12 +128,47 @@ class InverterSimNode(Node):
                               clock=steady)
         self.diag.set(OK, f'ready: {self.n_samples} samples of {self.cfg.run.name}')
 
+    # --- command authority ------------------------------------------------------------
+    def on_authority(self, req, resp):
+        default = self.settings.default_source
+        resp.success, resp.message = False, ''
+        if not req.source:
+            resp.message = 'source is empty'
+        elif req.claim and self.owner not in (default, req.source):
+            resp.message = f'command authority held by {self.owner}'
+        elif not req.claim and req.source != self.owner:
+            resp.message = f'{req.source} does not hold the command authority ({self.owner} does)'
+        elif req.claim:
+            lease = req.lease if req.lease > 0 else self.settings.authority_lease
+            self._lease_until = math.inf if req.source == default else time.monotonic() + lease
+            self.set_owner(req.source, f'claimed by {req.source} for {lease:.1f} s')
+            resp.success = True
+        else:
+            self.set_owner(default, f'released by {req.source}')
+            resp.success = True
+        resp.owner = self.owner
+        return resp
+
+    def set_owner(self, owner: str, why: str) -> None:
+        """Hand the command authority over (published, and in the diagnostics)."""
+        if owner != self.owner:
+            self.plant.apply((0.0, 0.0), False)   # a new owner starts from a safe output
+        self.owner = owner
+        if owner == self.settings.default_source:
+            self._lease_until = math.inf
+        self.pub_authority.publish(String(data=owner))
+        level = WARN if 'expired' in why else self.diag.level
+        self.diag.set(level, f'command authority: {why}', command_authority=owner)
+
     # --- start-up ---------------------------------------------------------------------
     def on_mam_measure(self, req, resp):
         """One high-frequency measurement of the simulated MAM front end (Persson §5.4.1)."""
         v = self.plant.x[2]
         resp.success, resp.amplitude = False, float('nan')
-        if abs(v) > 1e-3:
+        if req.source != self.owner:
+            resp.message = (f'{req.source or "(no source)"} does not hold the command '
+                            f'authority ({self.owner} does): claim it first')
+        elif abs(v) > 1e-3:
             resp.message = f'glider moving at {v:.3f} m/s: MAM needs standstill'
         elif req.phase not in ('a', 'b', 'c') or req.sign not in (1, -1):
             resp.message = f'phase {req.phase!r} / sign {req.sign} invalid (a|b|c, +-1)'
@@ -169,6 +222,9 @@ class InverterSimNode(Node):
 
     def watchdog(self) -> None:
         s = self.settings
+        if time.monotonic() > self._lease_until:
+            self.set_owner(s.default_source, f'lease of {self.owner} expired: output off, '
+                           f'back to {s.default_source}')
         if not self.running and not self.finished:
             if (s.autostart or self._start_requested) and self.readers_matched():
                 self.start()
@@ -212,7 +268,11 @@ class InverterSimNode(Node):
             self.diag.set(WARN, f'stale voltage_command k={k} at sample {self.plant.k}',
                           stale_commands=self.stale_commands)
             return
-        if fault and self.diag.level == OK:
+        if msg.source != self.owner:
+            # not the holder of the command authority: overridden, the sample advances
+            self.overridden_commands += 1
+            u_ab, enabled = (0.0, 0.0), False
+        elif fault and self.diag.level == OK:
             self.diag.set(WARN, f'output disabled by {msg.source}: {fault}')
         self.start_up_samples += bool(msg.start_up)
         if self.settings.mode == 'realtime':
@@ -241,7 +301,8 @@ class InverterSimNode(Node):
     def step(self) -> None:
         self.plant.advance()
         self.diag.tick(lambda: {'k': self.plant.k, 'missed_deadlines': self.missed_deadlines,
-                                'resends': self.resends,
+                                'resends': self.resends, 'command_authority': self.owner,
+                                'overridden_commands': self.overridden_commands,
                                 'voltage_limited': self.plant.voltage_limited})
         if self.plant.k >= self.n_samples + self.start_up_samples:
             self.running = False

@@ -1,18 +1,20 @@
 """
 standstill_detector: MAM standstill position detection on request (Persson §5.4).
 
-``~/detect`` (Detect.srv) runs the six high-frequency measurements through the inverter's
-``~/mam_measure`` front end, estimates the position with the reference table, publishes
-``standstill_result`` (latched) and returns it. MAM commands no voltage: the inverter's
-power stage stays with its current owner. A refused, timed-out or non-finite
-measurement ends the detection as FAILED with the reason.
+``~/detect`` (Detect.srv) claims the inverter's command authority (the MAM excitation
+uses its power stage; the controller's commands are overridden meanwhile), runs the six
+high-frequency measurements through the inverter's ``~/mam_measure`` front end, gives the
+authority back, estimates the position with the reference table, publishes
+``standstill_result`` (latched) and returns it. A refused claim, a refused, timed-out or
+non-finite measurement ends the detection as FAILED with the reason; the authority is
+released in every case (and its lease expires should this node die).
 """
 
 import dataclasses
 import threading
 
 from motor_drive_msgs.msg import StandstillResult
-from motor_drive_msgs.srv import Detect, MamMeasure
+from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
@@ -56,6 +58,8 @@ class StandstillDetectorNode(Node):
         group = ReentrantCallbackGroup()
         self.front_end = self.create_client(MamMeasure, 'inverter_sim/mam_measure',
                                             callback_group=group)
+        self.authority = self.create_client(CommandAuthority, 'inverter_sim/command_authority',
+                                            callback_group=group)
         self.pub = self.create_publisher(StandstillResult, 'standstill_result', RESULT_QOS)
         self.create_service(Detect, '~/detect', self.on_detect, callback_group=group)
         self.diag = Diagnostics(self, 1)
@@ -65,25 +69,45 @@ class StandstillDetectorNode(Node):
         self.diag.set(OK, f'ready: table {self.cfg.startup.table} '
                       f'({len(self.table.positions)} positions)')
 
-    def _measure(self, phase: str, sign: int) -> float:
-        """One front-end measurement; raise ConfigError naming what went wrong."""
+    def _call(self, client, request, what: str):
+        """Call a service of the inverter; raise ConfigError naming what went wrong."""
         timeout = self.settings.measurement_timeout
-        if not self.front_end.wait_for_service(timeout_sec=timeout):
-            raise ConfigError(f'MAM front end inverter_sim/mam_measure not available '
-                              f'within {timeout} s')
-        req = MamMeasure.Request(phase=phase, sign=sign, frequency=self.cfg.startup.frequency,
-                                 i_hat=self.cfg.startup.i_hat)
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise ConfigError(f'{client.srv_name.lstrip("/")} not available within {timeout} s')
         done = threading.Event()
-        future = self.front_end.call_async(req)
+        future = client.call_async(request)
         future.add_done_callback(lambda _f: done.set())
         if not done.wait(timeout):
             future.cancel()
-            raise ConfigError(f'MAM front end: no answer for ({phase}, {sign:+d}) '
-                              f'within {timeout} s')
+            raise ConfigError(f'{what}: no answer within {timeout} s')
         resp = future.result()
         if not resp.success:
-            raise ConfigError(f'MAM front end refused ({phase}, {sign:+d}): {resp.message}')
-        return resp.amplitude
+            raise ConfigError(f'{what} refused: {resp.message}')
+        return resp
+
+    def _measure(self, phase: str, sign: int) -> float:
+        """One front-end measurement (Persson §5.4.1)."""
+        req = MamMeasure.Request(source=self.get_name(), phase=phase, sign=sign,
+                                 frequency=self.cfg.startup.frequency,
+                                 i_hat=self.cfg.startup.i_hat)
+        return self._call(self.front_end, req, f'MAM front end ({phase}, {sign:+d})').amplitude
+
+    def _claim(self, claim: bool) -> None:
+        """Claim (or release) the inverter's command authority for the detection."""
+        lease = self.settings.measurement_timeout * (len(SEQUENCE) + 1)
+        req = CommandAuthority.Request(source=self.get_name(), claim=claim, lease=lease)
+        self._call(self.authority, req, 'command authority ' + ('claim' if claim else 'release'))
+
+    def _measure_all(self) -> dict:
+        """The six measurements of (5.12), holding the command authority meanwhile."""
+        self._claim(True)
+        try:
+            return {k: self._measure(*k) for k in SEQUENCE}
+        finally:
+            try:
+                self._claim(False)
+            except ConfigError as exc:      # the lease still ends it
+                self.diag.set(ERROR, f'could not give the command authority back: {exc}')
 
     def detect_once(self) -> None:
         """The start-up sequence without an orchestrator: one detection at power-on."""
@@ -103,7 +127,7 @@ class StandstillDetectorNode(Node):
             msg.status, msg.reason = StandstillResult.STATUS_FAILED, 'a detection is running'
         else:
             try:
-                u = {k: self._measure(*k) for k in SEQUENCE}
+                u = self._measure_all()
                 r = mam_result(self.cfg.startup, u, self.table, self.cfg.drive_model)
                 msg.status = (StandstillResult.STATUS_SUCCEEDED if r.ok
                               else StandstillResult.STATUS_FAILED)

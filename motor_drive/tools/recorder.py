@@ -13,6 +13,7 @@ import rclpy
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS, STATUS
@@ -26,6 +27,7 @@ TOPICS = (
     ('/dq_currents', DqCurrents, LOCKSTEP), ('/joint_states', JointState, STATUS),
     ('/diagnostics', DiagnosticArray, STATUS), ('/clock', Clock, STATUS),
     ('/standstill_result', StandstillResult, RESULT_QOS),
+    ('/command_authority', String, RESULT_QOS),
 )
 
 

@@ -5,7 +5,8 @@ import contextlib
 import numpy as np
 import pytest
 from motor_drive_msgs.msg import StandstillResult
-from motor_drive_msgs.srv import Detect, MamMeasure
+from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure
+from std_msgs.msg import String
 
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.tools.bag import read_trace
@@ -88,11 +89,50 @@ def test_bad_front_end_readings_fail_the_detection(domain_id, fault, text):
     assert r.status == StandstillResult.STATUS_FAILED and text in r.reason
 
 
+def _call(probe, srv, name, request):
+    client = probe.node.create_client(srv, name)
+    probe.wait_for(name, client.service_is_ready)
+    future = client.call_async(request)
+    probe.wait_for(f'the answer of {name}', future.done)
+    return future.result()
+
+
+def test_command_authority_is_explicit_and_its_lease_expires(domain_id):
+    """One holder at a time; the front end serves only it; a dead holder's lease ends."""
+    from motor_drive.nodes.qos import RESULT_QOS
+    inv = start_node('inverter_sim', domain_id, '-p', 'node.autostart:=false')
+    probe = Probe(domain_id)
+    try:
+        probe.subscribe(String, '/command_authority', RESULT_QOS)
+        owners = probe.received['/command_authority']
+        probe.wait_for('the latched owner', lambda: owners)
+        assert owners[-1].data == 'position_controller'
+        name = '/inverter_sim/command_authority'
+        mam = MamMeasure.Request(source='intruder', phase='a', sign=1, frequency=350e3,
+                                 i_hat=0.01)
+        r = _call(probe, MamMeasure, '/inverter_sim/mam_measure', mam)
+        assert not r.success and 'intruder does not hold the command authority' in r.message
+        r = _call(probe, CommandAuthority, name,
+                  CommandAuthority.Request(source='intruder', claim=True, lease=0.5))
+        assert r.success and r.owner == 'intruder'
+        r = _call(probe, CommandAuthority, name,
+                  CommandAuthority.Request(source='standstill_detector', claim=True))
+        assert not r.success and 'held by intruder' in r.message
+        assert _call(probe, MamMeasure, '/inverter_sim/mam_measure', mam).success
+        # the intruder never releases: its lease runs out, the controller owns it again
+        probe.wait_for('the lease to expire', lambda: owners[-1].data == 'position_controller',
+                       timeout=5)
+        assert [o.data for o in owners[-2:]] == ['intruder', 'position_controller']
+    finally:
+        probe.close()
+        stop(inv)
+
+
 def test_detection_while_moving_is_refused(domain_id):
     """The probe plays the controller and pushes the glider; MAM then refuses."""
     import math
     from motor_drive_msgs.msg import Measurement, VoltageCommand
-    from motor_drive.nodes.qos import LOCKSTEP
+    from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS
     with front_end_and_detector(domain_id, ('-p', 'node.min_subscribers:=1', '-p',
                                             'run.duration:=5.0', '-p', 'run.x0:=0.05')) as probe:
         pub = probe.publisher(VoltageCommand, '/voltage_command', LOCKSTEP)
@@ -101,13 +141,17 @@ def test_detection_while_moving_is_refused(domain_id):
         def push(m):
             theta = 2 * math.pi * m.encoder_position / 0.032
             state['v'] = m.encoder_velocity
-            cmd = VoltageCommand(k=m.k, enabled=True, source='test')
+            cmd = VoltageCommand(k=m.k, enabled=True, source='position_controller')
             u_q = 3.0 if m.encoder_position < 0.1 else -3.0      # swing about 100 mm
             cmd.u_ab = [-u_q * math.sin(theta), u_q * math.cos(theta)]
             pub.publish(cmd)
         probe.node.create_subscription(Measurement, '/measurement', push, LOCKSTEP)
         probe.wait_for('the glider moving', lambda: abs(state['v']) > 0.05)
+        probe.subscribe(String, '/command_authority', RESULT_QOS)
         r = _detect(probe)
+        owners = probe.received['/command_authority']
+        probe.wait_for('the authority back', lambda: owners
+                       and owners[-1].data == 'position_controller')
     assert r.status == StandstillResult.STATUS_FAILED
     assert 'MAM needs standstill' in r.reason
 
