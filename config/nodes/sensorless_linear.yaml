@@ -9,6 +9,8 @@
       seed: 41
       x0: 0.1377
       estimate_offset: 0.0
+      upset_at: -1.0
+      upset_angle: 0.0
     motor:
       name: ETEL ILD 06-030
       R: 4.43
@@ -96,6 +98,9 @@
       homing_speed: 0.2
       homing_current: 1.5
       homing_timeout: 4.0
+      redetect: false
+      redetect_attempts: 5
+      redetect_delay: 0.1
     mam:
       L_e: 2.0e-06
       imbalance:

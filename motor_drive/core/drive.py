@@ -66,8 +66,8 @@ class DriveEstimator:
         self.model = model
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
-        # before homing the estimate may be whole periods off: no travel check until shift
-        self.monitor.travel_check = not homing
+        self.homing_pending = homing
+        self.upset = None     # (sample k, dx in m): displace the estimate there (tests)
 
     def shift(self, dx: float) -> None:
         """Apply the homing correction: dx whole pole periods (m); then check the travel."""
@@ -76,12 +76,23 @@ class DriveEstimator:
             raise ConfigError(f'position shift {dx} m is not a whole number of pole '
                               f'periods ({self.model.pole_period} m): theta_e would jump')
         self.ekf.shift_position(dx)
-        self.monitor.travel_check = True
+        self.homing_pending = False
 
-    def reset(self, position: float, position_std: float = 0.0) -> None:
-        """Re-initialise at a known position (m), Persson §4.9."""
+    @property
+    def homing_pending(self) -> bool:
+        """True until the homing shift: the estimate may be whole periods off the travel."""
+        return not self.monitor.travel_check
+
+    @homing_pending.setter
+    def homing_pending(self, pending: bool) -> None:
+        self.monitor.travel_check = not pending
+
+    def reset(self, position: float, position_std: float = 0.0, homing: bool = None) -> None:
+        """Re-initialise at a known position (m), Persson §4.9; ``homing``: one follows."""
         self.ekf.reset(position, position_std)
         self.monitor.reset()
+        if homing is not None:
+            self.homing_pending = homing
 
     def step(self, meas: MeasurementSample) -> EstimateSample:
         """Update with the measured currents, check the lock, predict to k+1."""
@@ -95,6 +106,8 @@ class DriveEstimator:
 
     def update(self, meas: MeasurementSample) -> EstimateSample:
         """Measurement update of sample k and lock check; return the posterior."""
+        if self.upset is not None and meas.k == self.upset[0]:
+            self.ekf.shift_position(self.upset[1])
         self.ekf.update(meas.i_ab)
         x = self.ekf.x_list()
         fault = self.monitor.check(self.ekf.innovation, x[2], x[3])
@@ -117,23 +130,41 @@ class DriveController:
     """
 
     def __init__(self, model: LinearPmsmParams, cfg: ControllerConfig, T_s: float,
-                 u_max: float, homing=None) -> None:
+                 u_max: float, homing=None, resume: bool = False) -> None:
         self.model = model
         self.cfg = cfg
         self.core = PositionController(model, cfg, T_s, u_max)
-        self.homing = Homing(homing, model, cfg, T_s, u_max) if homing is not None else None
+        self.T_s, self.u_max = T_s, u_max
+        self.homing_cfg = homing
+        self.homings = []         # every homing move of the run: start-up, re-detections
+        self.homing = self._new_homing()
         self.t0 = None            # measurement time of the scenario's first sample (s)
+        self.resume = resume      # re-enable when a lost estimator is tracking again
+        self.estimator_fault = False
         self.fault = ''
 
-    def trip(self, reason: str) -> None:
+    def trip(self, reason: str, estimator: bool = False) -> None:
         """Latch a fault: output disabled until ``clear``."""
         if not self.fault:
             self.fault = reason
+            self.estimator_fault = estimator
         self.core.reset()
+
+    def restart(self) -> None:
+        """Re-detection succeeded: clear the fault and home again if configured."""
+        self.clear()
+        self.homing = self._new_homing()
+
+    def _new_homing(self):
+        if self.homing_cfg is None:
+            return None
+        self.homings.append(Homing(self.homing_cfg, self.model, self.cfg, self.T_s, self.u_max))
+        return self.homings[-1]
 
     def clear(self) -> None:
         """Clear a latched fault (operator action)."""
         self.fault = ''
+        self.estimator_fault = False
         self.core.reset()
 
     def disabled(self, k: int, x_ref: float = 0.0) -> CommandSample:
@@ -153,7 +184,9 @@ class DriveController:
             theta = self.model.p * x_p
         else:
             if est.status != STATUS_TRACKING:
-                self.trip(f'estimator: {est.fault or "not tracking"}')
+                self.trip(f'estimator: {est.fault or "not tracking"}', estimator=True)
+            elif self.fault and self.estimator_fault and self.resume:
+                self.restart()        # re-initialised by a new standstill detection
             x_p, v_p, theta = est.x[3], est.x[2], est.theta_e
         if self.homing_active:
             return self._home(meas, theta, v_p, x_p)

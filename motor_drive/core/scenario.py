@@ -6,13 +6,14 @@ the defaults (thesis values). ``motor_file`` names a file of ``config/motors/``.
 """
 
 import dataclasses
+import math
 import pathlib
 
 import numpy as np
 
 from motor_drive.core.config import check_fields, from_dict, load_yaml, spec
 from motor_drive.core.control.position import ControllerConfig
-from motor_drive.core.drive import DriveController, DriveEstimator
+from motor_drive.core.drive import DriveController, DriveEstimator, STATUS_TRACKING
 from motor_drive.core.ekf import EkfConfig
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
@@ -23,7 +24,8 @@ from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.profiles import make_profile, ReferenceConfig
 from motor_drive.core.standstill.mam import ReferenceTable
 from motor_drive.core.standstill.mam_physics import MamPhysicsConfig
-from motor_drive.core.startup import detect, StartupConfig, with_homing
+from motor_drive.core.startup import (detect, Redetection, StartupConfig, StartupResult,
+                                      with_homing)
 from motor_drive.core.trace import Trace
 
 __all__ = ['RunConfig', 'ModelError', 'DriveConfig', 'load_scenario', 'run_in_process',
@@ -51,6 +53,11 @@ class RunConfig:
         'm', ge=-100.0, le=100.0, doc='true initial position'))
     estimate_offset: float = dataclasses.field(default=0.0, metadata=spec(
         'm', ge=-1.0, le=1.0, doc='initial EKF position minus the true one (L-S3)'))
+    upset_at: float = dataclasses.field(default=-1.0, metadata=spec(
+        's', ge=-1.0, le=1e4, doc='time since power-on of an upset of the angle estimate '
+        '(a shock, a glitch of the current sensor); < 0: none'))
+    upset_angle: float = dataclasses.field(default=0.0, metadata=spec(
+        'deg el', ge=-360.0, le=360.0, doc='the upset displaces the position estimate by this'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -135,14 +142,19 @@ def load_scenario(path, overrides: dict = None) -> DriveConfig:
 
 def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
     """The drive's EKF + lock monitor for ``cfg`` (graph node and in-process alike)."""
-    return DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
-                          cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing)
+    est = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
+                         cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing)
+    if cfg.run.upset_at >= 0.0:
+        est.upset = (int(round(cfg.run.upset_at / cfg.inverter.T_s)),
+                     cfg.run.upset_angle / 360.0 * cfg.drive_model.pole_period)
+    return est
 
 
 def drive_controller(cfg: DriveConfig) -> DriveController:
     """The drive's controller for ``cfg``, with the start-up's homing move if configured."""
     return DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s, cfg.inverter.u_max,
-                           cfg.startup if cfg.startup.homing else None)
+                           cfg.startup if cfg.startup.homing else None,
+                           resume=cfg.startup.redetect)
 
 
 def build_blocks(cfg: DriveConfig):
@@ -153,7 +165,35 @@ def build_blocks(cfg: DriveConfig):
     return plant, drive_estimator(cfg), drive_controller(cfg), make_profile(cfg.reference)
 
 
-def start_up(cfg: DriveConfig, plant, estimator, controller):
+class Detection:
+    """The run's standstill detection; table and front-end noise persist across re-detections."""
+
+    def __init__(self, cfg: DriveConfig) -> None:
+        self.cfg = cfg
+        self.table = None
+        if cfg.startup.method == 'mam':
+            self.table = ReferenceTable.load(config_dir() / 'mam' / cfg.startup.table,
+                                             cfg.motor.name)
+        # the same stream as inverter_sim's MAM front end: graph and in-process agree
+        self.rng = np.random.default_rng([cfg.startup.mam_seed or cfg.run.seed, 7])
+
+    def __call__(self, plant) -> StartupResult:
+        c = self.cfg
+        return detect(c.startup, plant, c.drive_model, c.mam, self.table, self.rng)
+
+    def again(self, plant, estimator) -> StartupResult:
+        """Re-detection after a lost lock: re-initialise the EKF if it succeeds."""
+        try:
+            r = self(plant)
+        except ConfigError as exc:          # still moving: the next attempt comes later
+            return StartupResult(False, str(exc), self.cfg.startup.method, math.nan, math.nan,
+                                 math.nan, False, 0, 0.0, 0.0)
+        if r.ok:
+            estimator.reset(r.position, r.position_std, homing=self.cfg.startup.homing)
+        return r
+
+
+def start_up(cfg: DriveConfig, plant, estimator, controller, detection: Detection = None):
     """
     Run the configured standstill detection and initialise the EKF from it.
 
@@ -162,16 +202,11 @@ def start_up(cfg: DriveConfig, plant, estimator, controller):
     """
     if cfg.startup.method == 'known':
         return None
-    table = None
-    if cfg.startup.method == 'mam':
-        table = ReferenceTable.load(config_dir() / 'mam' / cfg.startup.table, cfg.motor.name)
-    seed = cfg.startup.mam_seed or cfg.run.seed
-    result = detect(cfg.startup, plant, cfg.drive_model, cfg.mam, table,
-                    np.random.default_rng([seed, 7]))
+    result = (detection or Detection(cfg))(plant)
     if not result.ok:
         controller.trip(f'standstill detection failed: {result.reason}')
         return result
-    estimator.reset(result.position, result.position_std)
+    estimator.reset(result.position, result.position_std, homing=cfg.startup.homing)
     return result
 
 
@@ -180,17 +215,22 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
     Run the scenario with the core blocks only (no DDS), in the graph's order.
 
     The trace holds the scenario's samples; those of the start-up (DC alignment, homing)
-    only count in ``trace.start_up_samples``. ``progress(k, n)`` is called every 1000
-    samples when given.
+    only count in ``trace.start_up_samples``; ``trace.redetections`` lists the results of
+    re-detections after a lost lock. ``progress(k, n)`` is called every 1000 samples.
     """
     plant, estimator, controller, reference = build_blocks(cfg)
-    startup = start_up(cfg, plant, estimator, controller)
+    detection = Detection(cfg) if cfg.startup.method != 'known' else None
+    startup = start_up(cfg, plant, estimator, controller, detection)
+    redetect = (Redetection(cfg.startup, cfg.inverter.T_s)
+                if cfg.startup.redetect and detection is not None else None)
     n = cfg.n_samples
     trace = Trace(n)
     while trace.n < n:
         meas = plant.measure()
         truth = plant.truth()
         est = estimator.step(meas)
+        if redetect is not None and redetect.due(meas.k, est.status != STATUS_TRACKING):
+            trace.redetections.append((meas.k, detection.again(plant, estimator)))
         cmd = controller.step(meas, est, reference)
         if cmd.home_shift is not None:
             estimator.shift(cmd.home_shift)
@@ -202,5 +242,5 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
             if progress is not None and trace.n % 1000 == 1:
                 progress(trace.n - 1, n)
         plant.advance()
-    trace.startup = with_homing(startup, controller.homing)
+    trace.startup = with_homing(startup, (controller.homings or [None])[0])
     return trace

@@ -17,7 +17,8 @@ from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam import estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
 
-__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'with_homing']
+__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'with_homing',
+           'Redetection']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,6 +47,14 @@ class StartupConfig:
     homing_current: float = dataclasses.field(default=1.5, metadata=spec(
         'A', gt=0.0, le=100.0, doc='current limit while homing (pushes on the stop)'))
     homing_timeout: float = dataclasses.field(default=4.0, metadata=spec('s', gt=0.0, le=600.0))
+    redetect: bool = dataclasses.field(default=False, metadata=spec(
+        doc='a lost lock triggers a new detection once the glider is at rest (then homing '
+            'again if configured) and the drive resumes'))
+    redetect_attempts: int = dataclasses.field(default=5, metadata=spec(
+        '', ge=1, le=1000, doc='re-detections allowed per run'))
+    redetect_delay: float = dataclasses.field(default=0.1, metadata=spec(
+        's', gt=0.0, le=600.0, doc='after a lost lock (and between attempts): output off, '
+        'the glider comes to rest'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -119,3 +128,34 @@ def with_homing(result: StartupResult, homing) -> StartupResult:
     reason = 'homing did not end' if homing.active else homing.reason
     return dataclasses.replace(result, ok=homing.ok, reason=reason,
                                homing_duration=homing.duration, homing_shift=homing.shift)
+
+
+class Redetection:
+    """
+    When a lost lock triggers a new standstill detection (``startup.redetect``).
+
+    The controller has cut the output (a lost lock is a fault), so the glider comes to
+    rest; ``redetect_delay`` after the loss, and again after every refused attempt (MAM
+    refuses while the glider still moves), ``due`` says to detect, up to
+    ``redetect_attempts`` times per run.
+    """
+
+    def __init__(self, cfg: StartupConfig, T_s: float) -> None:
+        self.delay = max(1, int(round(cfg.redetect_delay / T_s)))
+        self.left = cfg.redetect_attempts
+        self.lost_since = None
+        self.attempts = 0
+
+    def due(self, k: int, lost: bool) -> bool:
+        """Return whether to detect at sample k, given whether the lock is lost there."""
+        if not lost:
+            self.lost_since = None
+            return False
+        if self.lost_since is None:
+            self.lost_since = k
+        if self.left > 0 and k - self.lost_since >= self.delay:
+            self.left -= 1
+            self.attempts += 1
+            self.lost_since = k           # the next attempt, if needed, one delay later
+            return True
+        return False

@@ -19,7 +19,8 @@ class Trace:
         self.data = {k: np.full((n, c), np.nan) for k, c in FIELDS.items()}
         self.n = 0
         self.startup = None     # StartupResult of the run's standstill detection, if any
-        self.start_up_samples = 0   # samples of the start-up sequence before the scenario
+        self.start_up_samples = 0   # samples of the start-up sequence (homing), not recorded
+        self.redetections = []      # (sample k, StartupResult) after a lost lock
 
     def __getitem__(self, name: str) -> np.ndarray:
         a = self.data[name][:self.n]

@@ -3,21 +3,25 @@ ekf_estimator: stator-frame EKF (Persson §4.6) on the measurement stream.
 
 Publishes ``estimator_state`` for every measurement k, ``joint_states`` for robot stacks,
 and serves ``~/reset`` (ResetEstimator) and ``~/shift`` (ShiftEstimate, the homing
-correction). A malformed measurement or a skipped/stale sample
+correction). With ``startup.redetect`` a lost lock asks ``standstill_detector/detect`` for
+a new detection once the glider has had time to come to rest (core.startup.Redetection);
+the estimate of that sample is held until the answer, so the loop stays in lock-step and
+the graph re-detects at the same sample as the in-process runner. A malformed measurement or a skipped/stale sample
 index is reported and marks the estimate LOST, so the controller disables its output.
 """
 
 import dataclasses
 
 from motor_drive_msgs.msg import EstimatorState, Measurement, StandstillResult
-from motor_drive_msgs.srv import ResetEstimator, ShiftEstimate
+from motor_drive_msgs.srv import Detect, ResetEstimator, ShiftEstimate
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from motor_drive.core.config import check_fields, spec
-from motor_drive.core.drive import STATUS_LOST
+from motor_drive.core.drive import STATUS_LOST, STATUS_TRACKING
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import drive_estimator, DriveConfig
+from motor_drive.core.startup import Redetection
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
 from motor_drive.nodes.params import declare_config
@@ -54,6 +58,10 @@ class EkfEstimatorNode(Node):
         self.settings = declare_config(self, EkfEstimatorSettings, EkfEstimatorSettings(),
                                        prefix='node.')
         self.estimator = drive_estimator(cfg)
+        self.startup = cfg.startup
+        self.redetect = (Redetection(cfg.startup, cfg.inverter.T_s)
+                         if cfg.startup.redetect and cfg.startup.method != 'known' else None)
+        self.held = None              # the estimate waiting for a re-detection
         self.last_k = None
         self.initialised = not self.settings.require_standstill
         self.last_msg = None          # answer to a re-sent measurement
@@ -65,6 +73,7 @@ class EkfEstimatorNode(Node):
         self.create_subscription(Measurement, 'measurement', self.on_measurement, LOCKSTEP)
         self.create_service(ResetEstimator, '~/reset', self.on_reset)
         self.create_service(ShiftEstimate, '~/shift', self.on_shift)
+        self.detect = self.create_client(Detect, 'standstill_detector/detect')
         self.create_subscription(StandstillResult, 'standstill_result', self.on_standstill,
                                  RESULT_QOS)
         self.diag.set(OK, f'ready ({cfg.ekf.implementation} EKF, convention '
@@ -93,7 +102,8 @@ class EkfEstimatorNode(Node):
     def on_standstill(self, msg: StandstillResult) -> None:
         """Initialise from a detection before the first sample; later only via ~/reset."""
         if self.last_k is not None:
-            self.diag.set(WARN, 'standstill_result ignored while estimating: use ~/reset')
+            if self.redetect is None:       # (a re-detection's result comes as the answer)
+                self.diag.set(WARN, 'standstill_result ignored while estimating: use ~/reset')
         elif msg.status == StandstillResult.STATUS_SUCCEEDED:
             self.estimator.reset(msg.position, msg.position_std)
             self.initialised = True
@@ -122,6 +132,8 @@ class EkfEstimatorNode(Node):
         if self.last_k is None and (not self.initialised or self.pub_state.get_subscription_count()
                                     < 1 + self.settings.recorder):
             return        # not initialised or readers not matched: the inverter re-sends
+        if self.held is not None:
+            return                    # re-sent sample k while its re-detection runs
         if meas.k == self.last_k and self.last_msg is not None:
             self.pub_state.publish(self.last_msg)     # the inverter re-sent sample k
             return
@@ -134,13 +146,19 @@ class EkfEstimatorNode(Node):
             self.diag.set(ERROR, f'measurement stream: {seq}')
         self.last_k = meas.k
         est = self.estimator.update(meas)
+        lock_lost = est.status != STATUS_TRACKING     # the monitor's verdict (not the stream's)
         if self.fault:
             est = dataclasses.replace(est, status=STATUS_LOST, fault=self.fault)
         elif est.fault and self.diag.level == OK:
             self.diag.set(ERROR, f'lock lost: {est.fault}')
         frame = self.settings.frame_id
-        self.last_msg = conv.estimate_to_msg(est, meas.t, frame, self._msg)
-        self.pub_state.publish(self.last_msg)
+        msg = conv.estimate_to_msg(est, meas.t, frame, self._msg)
+        if self.redetect is not None and self.redetect.due(meas.k, lock_lost):
+            self.estimator.predict(meas)
+            self.redetect_now(msg)
+            return
+        self.last_msg = msg
+        self.pub_state.publish(msg)
         self.estimator.predict(meas)      # after publishing: off the loop's critical path
         self.diag.tick(lambda: {'k': meas.k, 'nis': f'{est.nis:.3g}', 'innovation_rms':
                                 f'{self.estimator.monitor.innovation_rms:.3g}'})
@@ -151,6 +169,34 @@ class EkfEstimatorNode(Node):
             js.name = [self.settings.joint_name]
             js.position, js.velocity, js.effort = [est.x[3]], [est.x[2]], [est.x[4]]
             self.pub_joint.publish(js)
+
+    def redetect_now(self, msg: EstimatorState) -> None:
+        """Ask for a new standstill detection; publish the held estimate on the answer."""
+        if not self.detect.service_is_ready():
+            self.diag.set(ERROR, f'{self.fault or "lock lost"}; re-detection impossible: '
+                          'standstill_detector/detect not available')
+            self.release(msg)
+            return
+        self.held = msg
+        self.diag.set(WARN, f'lock lost: re-detection {self.redetect.attempts} of '
+                      f'{self.startup.redetect_attempts}')
+        future = self.detect.call_async(Detect.Request(method=self.startup.method))
+        future.add_done_callback(lambda f: self.on_redetected(f.result()))
+
+    def on_redetected(self, resp) -> None:
+        r = resp.result if resp is not None else None
+        if r is not None and r.status == StandstillResult.STATUS_SUCCEEDED:
+            self.estimator.reset(r.position, r.position_std, homing=self.startup.homing)
+            self.fault = ''
+            self.diag.set(OK, f're-detected by {r.method} at {1e3 * r.position:.2f} mm')
+        else:
+            self.diag.set(ERROR, f're-detection failed: {r.reason if r else "no answer"}')
+        msg, self.held = self.held, None
+        self.release(msg)
+
+    def release(self, msg: EstimatorState) -> None:
+        self.last_msg = msg
+        self.pub_state.publish(msg)
 
     def publish_lost(self, k: int) -> None:
         msg = EstimatorState()

@@ -32,7 +32,7 @@ from motor_drive.core.standstill.mam_physics import MamFrontEnd
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
 from motor_drive.nodes.params import declare_config
-from motor_drive.nodes.qos import LOCKSTEP, RESEND_PERIOD, RESULT_QOS, STATUS
+from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP, RESEND_PERIOD, RESULT_QOS, STATUS
 
 __all__ = ['InverterSimNode', 'InverterSimSettings', 'main']
 
@@ -104,7 +104,7 @@ class InverterSimNode(Node):
         self.owner = self.settings.default_source
         self._lease_until = math.inf
         self.overridden_commands = 0
-        self.pub_authority = self.create_publisher(String, 'command_authority', RESULT_QOS)
+        self.pub_authority = self.create_publisher(String, 'command_authority', AUTHORITY_QOS)
         self.pub_authority.publish(String(data=self.owner))
         self.create_service(CommandAuthority, '~/command_authority', self.on_authority)
         self.pub_meas = self.create_publisher(Measurement, 'measurement', LOCKSTEP)

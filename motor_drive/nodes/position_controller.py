@@ -148,8 +148,9 @@ class PositionControllerNode(Node):
         if k not in self.meas or self.shifting is not None:
             return
         est = self.est.pop(k, None)
-        if est is None and not self.sensored and not self.controller.fault:
-            return                      # wait for the estimate of this sample
+        ctl = self.controller
+        if est is None and not self.sensored and (not ctl.fault or ctl.estimator_fault):
+            return      # wait for the estimate of this sample (also a LOST one: re-detection)
         meas, _ = self.meas.pop(k)
         if est is None and not self.sensored:
             cmd = self.controller.disabled(k)
@@ -208,6 +209,7 @@ class PositionControllerNode(Node):
         now = time.monotonic()
         for k, (_meas, t_rx) in sorted(self.meas.items()):
             if now - t_rx > self.settings.estimate_timeout:
+                self.controller.estimator_fault = False     # silent: answer without it
                 self.controller.trip(f'no estimator_state for sample {k} within '
                                      f'{self.settings.estimate_timeout} s')
                 self.try_step(k)

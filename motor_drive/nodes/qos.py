@@ -2,7 +2,7 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['LOCKSTEP', 'STATUS', 'RESEND_PERIOD', 'RESULT_QOS']
+__all__ = ['LOCKSTEP', 'STATUS', 'RESEND_PERIOD', 'RESULT_QOS', 'AUTHORITY_QOS']
 
 # Lock-step loop topics: reliable and keep-all, so no sample is ever dropped, not even for
 # a slow recorder (a slow reader slows the loop down instead). Volatile: a subscriber that
@@ -24,3 +24,9 @@ RESEND_PERIOD = 0.25
 RESULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# command_authority: latched too, and deep enough that a claim and its release, a few ms
+# apart, both reach every reader (the last one is the current owner).
+AUTHORITY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                           reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)

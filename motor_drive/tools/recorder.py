@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS, STATUS
+from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP, RESULT_QOS, STATUS
 from motor_drive.tools.bag import BagWriter
 
 __all__ = ['record', 'TOPICS']
@@ -27,7 +27,7 @@ TOPICS = (
     ('/dq_currents', DqCurrents, LOCKSTEP), ('/joint_states', JointState, STATUS),
     ('/diagnostics', DiagnosticArray, STATUS), ('/clock', Clock, STATUS),
     ('/standstill_result', StandstillResult, RESULT_QOS),
-    ('/command_authority', String, RESULT_QOS),
+    ('/command_authority', String, AUTHORITY_QOS),
 )
 
 

@@ -1,12 +1,13 @@
 """
-motor_drive_sweep: the thesis's multi-run experiments, in-process.
+motor_drive_sweep: the thesis's multi-run experiments.
 
   capture     Persson §6.6.3 (L-S3): EKF initial position error -20..+20 mm on the sensored
               L-S1 trajectory; capture time and the solution each run converges to.
   robustness  Persson §6.7.5, Table 6.2 (L-E5): one drive-model parameter at a time scaled
               against the true plant while running L-E2; the interval of correct motion.
-  startup     issue 3: start-up (standstill detection, EKF init) from uniformly random true
-              positions over the travel, then L-E2; the fraction without lost lock.
+  startup     issue 3: start-up (standstill detection, EKF init, homing) from uniformly random
+              true positions over the travel, then L-E2; the fraction without lost lock.
+              In-process by default, through the ROS 2 graph with --graph.
 
 Results go to runs/sweeps/<name>.json and a table on stdout; progress on stderr.
 """
@@ -23,8 +24,8 @@ import numpy as np
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.metrics import summarise
 from motor_drive.core.scenario import load_scenario, run_in_process
-from motor_drive.core.standstill.mam import SEQUENCE
 from motor_drive.core.transforms import wrap_angle
+from motor_drive.tools.report import startup_summary
 from motor_drive.tools.scenarios import resolve_scenario
 
 __all__ = ['capture_run', 'robustness_correct', 'main', 'TABLE_6_2']
@@ -119,57 +120,80 @@ def sweep_robustness(args) -> dict:
     return res
 
 
+def _startup_run(cfg, i: int, args):
+    """One start-up run: (trace, its start-up summary), in-process or through the graph."""
+    if not args.graph:
+        tr = run_in_process(cfg)
+        return tr, startup_summary(tr.startup, cfg.run.x0)
+    from motor_drive.tools.bag import read_trace
+    from motor_drive.tools.suite import run_suite
+    out = args.out / 'startup_graph' / f'run_{i:03d}'
+    s = run_suite(cfg, out, progress=False, timeout=300.0, make_plot=False,
+                  composed=args.composed)
+    su = s.get('startup')
+    if su is not None and not su['ok']:
+        return None, su                   # refused: the drive never enabled
+    if not s['completed']:
+        raise ConfigError(f'graph run {i} did not complete: {s["stop_reason"]} ({out})')
+    return read_trace(out / 'bag'), su
+
+
 def sweep_startup(args) -> dict:
     cfg = load_scenario(resolve_scenario('l_e2_startup'))
-    cfg = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup, method=args.method,
-                                                               homing=args.homing),
-                              run=dataclasses.replace(cfg.run, duration=args.duration))
+    cfg = dataclasses.replace(cfg, startup=dataclasses.replace(
+        cfg.startup, method=args.method, homing=not args.no_homing),
+        run=dataclasses.replace(cfg.run, duration=args.duration))
     rng = np.random.default_rng(args.seed)
     mp = cfg.motor
+    homing = cfg.startup.homing
     ok, reached, detected, abs_right, fails, t_first, t_startup = 0, 0, 0, 0, [], [], []
     for i in range(args.runs):
         print(f'\r  start-up run {i + 1}/{args.runs}', end='', file=sys.stderr, flush=True)
         x0 = float(rng.uniform(mp.x_min, mp.x_max))
         run = dataclasses.replace(cfg.run, x0=x0, seed=1000 + i)
-        tr = run_in_process(dataclasses.replace(cfg, run=run))
+        tr, su = _startup_run(dataclasses.replace(cfg, run=run), i, args)
+        detected += su['ok']
+        if not su['ok']:
+            fails.append({'x0_mm': 1e3 * x0, 'reason': su['reason']})
+            continue
         s = summarise(tr, mp.pole_period)
-        detected += tr.startup.ok
-        t_startup.append(tr.startup.duration + tr.startup.homing_duration)
-        abs_right += abs(tr.startup.position + tr.startup.homing_shift - x0) < mp.pole_period / 4
-        good = tr.startup.ok and not s['lock_lost']
+        t_startup.append(su['duration_s'] + su['homing_s'])
+        # the estimate the scenario starts from is in the right pole pair
+        abs_right += abs(tr['x_hat'][0, 3] - tr['x_true'][0]) < mp.pole_period / 4
+        good = not s['lock_lost']
         ok += good
         # the targets are absolute: a pole-pair error moves the whole stroke (or stalls
         # it at an end stop) although the lock holds
         reached += good and s['final_position_error_mm'] <= 1.0
         if good:
+            # with homing the glider moves right after the detection
             moving = np.flatnonzero(np.abs(tr['v_true']) > 0.01)
-            t_first.append(tr.startup.duration + (tr['t'][moving[0]] - tr['t'][0]
-                                                  if len(moving) else 0.0))
+            t_first.append(su['duration_s'] + (0.0 if homing else tr['t'][moving[0]] - tr['t'][0]
+                                               if len(moving) else 0.0))
         else:
-            fails.append({'x0_mm': 1e3 * x0, 'detected_mm': 1e3 * tr.startup.position,
-                          'reason': tr.startup.reason or 'lock lost'})
+            fails.append({'x0_mm': 1e3 * x0, 'detected_mm': 1e3 * su['position_m'],
+                          'reason': 'lock lost'})
     print(file=sys.stderr)
-    res = {'method': args.method, 'homing': args.homing, 'runs': args.runs,
+    how = f'{args.method}{" + homing" if homing else ""}'
+    res = {'method': args.method, 'homing': homing, 'runs': args.runs,
+           'shape': ('graph, composed' if args.composed else 'graph') if args.graph
+           else 'in-process',
            'success_percent': 100.0 * ok / args.runs,
            'targets_reached_percent': 100.0 * reached / args.runs,
            'detected_percent': 100.0 * detected / args.runs,
            'absolute_position_right_percent': 100.0 * abs_right / args.runs,
-           # with homing the glider moves right after detection (6 measurements)
-           'time_to_first_motion_ms_median': (
-               1e3 * len(SEQUENCE) * cfg.startup.measurement_time if args.homing
-               else 1e3 * float(np.median(t_first)) if t_first else None),
+           'time_to_first_motion_ms_median': 1e3 * float(np.median(t_first)) if t_first
+           else None,
            'startup_duration_ms_median': 1e3 * float(np.median(t_startup)),
            'failures': fails, 'target': '>= 99 % without lost lock (issue 3)'}
-    print(f'start-up ({args.method}{" + homing" if args.homing else ""}, {args.runs} random '
-          f'positions): '
-          f'{res["success_percent"]:.1f} % '
-          f'complete L-E2 without lost lock, {res["targets_reached_percent"]:.1f} % reach the '
-          f'absolute targets (<= 1 mm); detection accepted {res["detected_percent"]:.1f} %; '
-          f'absolute position right {res["absolute_position_right_percent"]:.1f} %; '
-          f'power-on to first motion {res["time_to_first_motion_ms_median"]:.1f} ms, start-up '
-          f'(detection{" + homing" if args.homing else ""}) '
-          f'{res["startup_duration_ms_median"]:.0f} ms '
-          f'(medians)')
+    first = res['time_to_first_motion_ms_median']
+    print(f'start-up ({how}, {res["shape"]}, {args.runs} random positions): '
+          f'{res["success_percent"]:.1f} % complete L-E2 without lost lock, '
+          f'{res["targets_reached_percent"]:.1f} % reach the absolute targets (<= 1 mm); '
+          f'detection accepted {res["detected_percent"]:.1f} %; absolute position right '
+          f'{res["absolute_position_right_percent"]:.1f} %; power-on to first motion '
+          f'{first if first is None else round(first, 1)} ms, start-up ({how}) '
+          f'{res["startup_duration_ms_median"]:.0f} ms (medians)')
     return res
 
 
@@ -188,8 +212,12 @@ def main(argv=None) -> int:
     st.add_argument('--seed', type=int, default=9)
     st.add_argument('--duration', type=float, default=0.3, help='L-E2 part (s)')
     st.add_argument('--method', choices=('mam', 'dc_alignment'), default='mam')
-    st.add_argument('--homing', action='store_true',
-                    help='find the pole pair at the lower end stop after detection')
+    st.add_argument('--no-homing', action='store_true',
+                    help='detection alone: no homing to the lower end stop (the pole pair '
+                         'is the table\'s guess)')
+    st.add_argument('--graph', action='store_true',
+                    help='run each start-up through the ROS 2 graph (motor_drive_suite)')
+    st.add_argument('--composed', action='store_true', help='with --graph: one process')
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/sweeps'))
     args = ap.parse_args(argv)
     try:

@@ -104,3 +104,43 @@ def test_travel_check_waits_for_the_homing_shift(cfg):
     estimator.shift(0.0)
     assert 'outside the travel' in estimator.monitor.check((0.0, 0.0), 0.0,
                                                            cfg.motor.x_max + 0.05)
+
+
+@pytest.fixture
+def upset():
+    return load_scenario(resolve_scenario('l_redetect'))
+
+
+def test_a_lost_lock_at_standstill_is_redetected_and_the_drive_resumes(upset):
+    """180 deg el upset while holding: lost, output off, MAM again at rest, homing, moves."""
+    trace = run_in_process(upset)
+    lost = np.flatnonzero(trace['status'] == 2)
+    t_lost = trace['t'][lost[0]]
+    assert upset.run.upset_at <= t_lost < upset.run.upset_at + 0.05     # the monitor saw it
+    attempts = trace.redetections
+    assert attempts[-1][1].ok and all('moving' in r.reason for _k, r in attempts[:-1])
+    k_ok = attempts[-1][0]
+    assert (k_ok - attempts[0][0]) * upset.inverter.T_s >= upset.startup.redetect_delay * (
+        len(attempts) - 1) - 1e-9
+    # output off from the loss until the re-detection, on again at the end, target reached
+    off = (trace['t'] > t_lost + 1e-3) & (trace['t'] < k_ok * upset.inverter.T_s)
+    assert (trace['enabled'][off] == 0).all() and trace['enabled'][-1] == 1
+    assert trace['status'][-1] == 1
+    assert abs(trace['x_true'][-1] - trace['x_ref'][-1]) < 1e-3
+
+
+def test_without_redetect_a_lost_lock_keeps_the_drive_off(upset):
+    off = dataclasses.replace(upset, startup=dataclasses.replace(upset.startup, redetect=False))
+    trace = run_in_process(off)
+    lost = np.flatnonzero(trace['status'] == 2)
+    assert len(lost) and not trace.redetections
+    assert (trace['enabled'][lost[0] + 1:] == 0).all()
+
+
+def test_redetection_waits_and_counts_its_attempts():
+    from motor_drive.core.startup import Redetection, StartupConfig
+    r = Redetection(StartupConfig(redetect=True, redetect_attempts=2, redetect_delay=0.01),
+                    T_s=1e-3)
+    assert not r.due(0, lost=False)
+    assert [k for k in range(1, 60) if r.due(k, lost=True)] == [11, 21]   # then none left
+    assert r.attempts == 2 and not r.due(100, lost=True)

@@ -32,6 +32,27 @@ def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
 
 
+def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
+    """L-redetect: the estimator holds the lost sample, the detector claims the inverter."""
+    from rosbags.highlevel import AnyReader
+    cfg = load_scenario(resolve_scenario('l_redetect'))
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=240,
+                        make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    local = run_in_process(cfg)
+    assert local.redetections[-1][1].ok
+    graph = read_trace(tmp_path / 'bag')
+    assert graph.start_up_samples == local.start_up_samples
+    np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
+    with AnyReader([tmp_path / 'bag']) as bag:
+        conns = [c for c in bag.connections if c.topic == '/command_authority']
+        owners = [bag.deserialize(raw, c.msgtype).data
+                  for c, _t, raw in bag.messages(connections=conns)]
+    # start-up, then one claim per re-detection attempt, each given back
+    assert owners == ['position_controller'] + ['standstill_detector', 'position_controller'] * (
+        1 + len(local.redetections))
+
+
 def _detect(probe, front_end=True):
     if front_end:       # both processes up first: the detector waits 2 s per measurement
         fe = probe.node.create_client(MamMeasure, '/inverter_sim/mam_measure')
@@ -99,11 +120,11 @@ def _call(probe, srv, name, request):
 
 def test_command_authority_is_explicit_and_its_lease_expires(domain_id):
     """One holder at a time; the front end serves only it; a dead holder's lease ends."""
-    from motor_drive.nodes.qos import RESULT_QOS
+    from motor_drive.nodes.qos import AUTHORITY_QOS
     inv = start_node('inverter_sim', domain_id, '-p', 'node.autostart:=false')
     probe = Probe(domain_id)
     try:
-        probe.subscribe(String, '/command_authority', RESULT_QOS)
+        probe.subscribe(String, '/command_authority', AUTHORITY_QOS)
         owners = probe.received['/command_authority']
         probe.wait_for('the latched owner', lambda: owners)
         assert owners[-1].data == 'position_controller'
@@ -132,7 +153,7 @@ def test_detection_while_moving_is_refused(domain_id):
     """The probe plays the controller and pushes the glider; MAM then refuses."""
     import math
     from motor_drive_msgs.msg import Measurement, VoltageCommand
-    from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS
+    from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP
     with front_end_and_detector(domain_id, ('-p', 'node.min_subscribers:=1', '-p',
                                             'run.duration:=5.0', '-p', 'run.x0:=0.05')) as probe:
         pub = probe.publisher(VoltageCommand, '/voltage_command', LOCKSTEP)
@@ -147,7 +168,7 @@ def test_detection_while_moving_is_refused(domain_id):
             pub.publish(cmd)
         probe.node.create_subscription(Measurement, '/measurement', push, LOCKSTEP)
         probe.wait_for('the glider moving', lambda: abs(state['v']) > 0.05)
-        probe.subscribe(String, '/command_authority', RESULT_QOS)
+        probe.subscribe(String, '/command_authority', AUTHORITY_QOS)
         r = _detect(probe)
         owners = probe.received['/command_authority']
         probe.wait_for('the authority back', lambda: owners
