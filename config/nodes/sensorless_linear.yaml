@@ -116,6 +116,13 @@
       damping: 0.35
       f_highpass: 40000.0
       magnet_seed: 7
+    dc_alignment:
+      current: 2.0
+      angle_1: 1.5707963267948966
+      angle_2: 0.0
+      step_time: 1.5
+      ramp_time: 0.2
+      current_bandwidth: 3000.0
     node:
       recorder: false
       require_standstill: true

@@ -22,6 +22,7 @@ from motor_drive.core.loads import LoadConfig
 from motor_drive.core.lock_monitor import LockMonitorConfig
 from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.profiles import make_profile, ReferenceConfig
+from motor_drive.core.standstill.dc_alignment import DcAlignmentConfig
 from motor_drive.core.standstill.mam import ReferenceTable
 from motor_drive.core.standstill.mam_physics import MamPhysicsConfig
 from motor_drive.core.startup import (detect, Redetection, StartupConfig, StartupResult,
@@ -94,6 +95,7 @@ class DriveConfig:
     model_error: ModelError = ModelError()
     startup: StartupConfig = StartupConfig()
     mam: MamPhysicsConfig = MamPhysicsConfig()
+    dc_alignment: DcAlignmentConfig = DcAlignmentConfig()
 
     def __post_init__(self) -> None:
         mp = self.motor
@@ -179,7 +181,8 @@ class Detection:
 
     def __call__(self, plant) -> StartupResult:
         c = self.cfg
-        return detect(c.startup, plant, c.drive_model, c.mam, self.table, self.rng)
+        return detect(c.startup, plant, c.drive_model, c.mam, self.table, self.rng,
+                      c.dc_alignment)
 
     def again(self, plant, estimator) -> StartupResult:
         """Re-detection after a lost lock: re-initialise the EKF if it succeeds."""
@@ -221,10 +224,12 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
     plant, estimator, controller, reference = build_blocks(cfg)
     detection = Detection(cfg) if cfg.startup.method != 'known' else None
     startup = start_up(cfg, plant, estimator, controller, detection)
+    k_start = plant.k                   # samples the detection ran (DC alignment)
     redetect = (Redetection(cfg.startup, cfg.inverter.T_s)
                 if cfg.startup.redetect and detection is not None else None)
     n = cfg.n_samples
     trace = Trace(n)
+    trace.start_up_samples = k_start
     while trace.n < n:
         meas = plant.measure()
         truth = plant.truth()

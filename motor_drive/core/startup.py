@@ -17,7 +17,8 @@ from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam import estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
 
-__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'with_homing',
+__all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'dc_alignment_result',
+           'with_homing',
            'Redetection']
 
 
@@ -96,8 +97,24 @@ def mam_result(cfg: StartupConfig, u: dict, table: ReferenceTable, model) -> Sta
                          0.0)
 
 
+def dc_alignment_result(theta_e: float, duration: float, model,
+                        travel: float = math.nan) -> StartupResult:
+    """
+    The start-up result of a DC alignment: theta_e is known, the pole pair is not.
+
+    Take the position with that angle nearest to the start guess, the centre of the travel
+    (like MAM's worst case); 0.2 mm covers the settling error.
+    """
+    centre = 0.5 * (model.x_min + model.x_max)
+    n = round((centre - theta_e / model.p) / model.pole_period)
+    pos = theta_e / model.p + n * model.pole_period
+    return StartupResult(True, '', 'dc_alignment', pos, 0.2e-3, theta_e, True, 0, duration,
+                         travel)
+
+
 def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
-           table: ReferenceTable = None, rng=None) -> StartupResult:
+           table: ReferenceTable = None, rng=None,
+           dc_cfg: DcAlignmentConfig = None) -> StartupResult:
     """Run the configured detection on ``plant`` (which must be at rest)."""
     if abs(plant.x[2]) > 1e-3:
         raise ConfigError(f'standstill detection requested while moving '
@@ -110,14 +127,8 @@ def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
         u = {k: fe.measure(x, k[0], cfg.frequency, cfg.i_hat, k[1]) for k in SEQUENCE}
         return mam_result(cfg, u, table, model)
     if cfg.method == 'dc_alignment':
-        r = align(plant, DcAlignmentConfig(), model)
-        # theta_e is known; take the position with that angle nearest to the start guess
-        # (the centre of the travel): pole pair unknown, like MAM's worst case
-        centre = 0.5 * (model.x_min + model.x_max)
-        n = round((centre - r.theta_e / model.p) / model.pole_period)
-        pos = r.theta_e / model.p + n * model.pole_period
-        return StartupResult(True, '', 'dc_alignment', pos, 0.2e-3, r.theta_e, True, 0,
-                             r.duration, r.travel)
+        r = align(plant, dc_cfg or DcAlignmentConfig(), model)
+        return dc_alignment_result(r.theta_e, r.duration, model, r.travel)
     raise ConfigError(f'startup.method = {cfg.method!r}: nothing to detect')
 
 

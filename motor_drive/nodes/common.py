@@ -7,12 +7,15 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
+
+RCLError = rclpy_implementation.RCLError
 
 from motor_drive.core.errors import ConfigError
 
 from motor_drive.nodes.qos import STATUS
 
-__all__ = ['Diagnostics', 'run', 'check_environment', 'make_executor']
+__all__ = ['Diagnostics', 'run', 'check_environment', 'make_executor', 'publish_loop']
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -33,6 +36,7 @@ class Diagnostics:
         self.message = 'starting'
         self.values: dict = {}
         self._count = 0
+        self.failed_publishes = 0
 
     def set(self, level: bytes, message: str, **values) -> None:
         """Set the status; a change of level or message is published at once."""
@@ -71,6 +75,25 @@ class Diagnostics:
         st.values = [KeyValue(key=k, value=str(v)) for k, v in self.values.items()]
         arr.status = [st]
         self.pub.publish(arr)
+
+
+def publish_loop(pub, msg, diag: Diagnostics) -> bool:
+    """
+    Publish a lock-step message; a refused write is reported, not fatal.
+
+    Fast DDS refuses a keep-all write when a reader lags so far behind that the writer's
+    history is full (a starved recorder on a loaded machine). The loop heals itself: the
+    inverter re-sends the sample it waits on, and every node answers a re-sent sample from
+    the message it cached before publishing.
+    """
+    try:
+        pub.publish(msg)
+        return True
+    except RCLError as exc:
+        diag.failed_publishes += 1
+        diag.set(WARN, f'publish on {pub.topic_name} refused ({str(exc).splitlines()[0]}); '
+                 'the re-send retries', failed_publishes=diag.failed_publishes)
+        return False
 
 
 def make_executor(context=None):

@@ -6,8 +6,10 @@ and serves ``~/reset`` (ResetEstimator) and ``~/shift`` (ShiftEstimate, the homi
 correction). With ``startup.redetect`` a lost lock asks ``standstill_detector/detect`` for
 a new detection once the glider has had time to come to rest (core.startup.Redetection);
 the estimate of that sample is held until the answer, so the loop stays in lock-step and
-the graph re-detects at the same sample as the in-process runner. A malformed measurement or a skipped/stale sample
-index is reported and marks the estimate LOST, so the controller disables its output.
+the graph re-detects at the same sample as the in-process runner. A malformed measurement
+or a skipped/stale sample index is reported and marks the estimate LOST, so the controller
+disables its output. Samples that another source commands (Measurement.command_authority:
+the detector's DC alignment) are not estimated.
 """
 
 import dataclasses
@@ -23,7 +25,7 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import drive_estimator, DriveConfig
 from motor_drive.core.startup import Redetection
 from motor_drive.nodes import conversions as conv
-from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
 from motor_drive.nodes.params import declare_config
 from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS, STATUS
 
@@ -44,6 +46,8 @@ class EkfEstimatorSettings:
         doc='estimate only after a standstill_result initialised the filter'))
     recorder: bool = dataclasses.field(default=False, metadata=spec(
         doc='before the first estimate, wait for a recorder to match estimator_state'))
+    drive_source: str = dataclasses.field(default='position_controller', metadata=spec(
+        doc='estimate the samples this source commands (Measurement.command_authority)'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -121,6 +125,8 @@ class EkfEstimatorNode(Node):
         return f'skipped samples {self.last_k + 1}..{k - 1}'
 
     def on_measurement(self, msg: Measurement) -> None:
+        if msg.command_authority not in ('', self.settings.drive_source):
+            return      # a sample the standstill detector commands (DC alignment)
         try:
             meas = conv.measurement_from_msg(msg)
         except conv.MessageError as exc:
@@ -135,7 +141,8 @@ class EkfEstimatorNode(Node):
         if self.held is not None:
             return                    # re-sent sample k while its re-detection runs
         if meas.k == self.last_k and self.last_msg is not None:
-            self.pub_state.publish(self.last_msg)     # the inverter re-sent sample k
+            # the inverter re-sent sample k
+            publish_loop(self.pub_state, self.last_msg, self.diag)
             return
         seq = self._sequence_fault(meas.k)
         if seq == 'stale':
@@ -158,7 +165,7 @@ class EkfEstimatorNode(Node):
             self.redetect_now(msg)
             return
         self.last_msg = msg
-        self.pub_state.publish(msg)
+        publish_loop(self.pub_state, msg, self.diag)
         self.estimator.predict(meas)      # after publishing: off the loop's critical path
         self.diag.tick(lambda: {'k': meas.k, 'nis': f'{est.nis:.3g}', 'innovation_rms':
                                 f'{self.estimator.monitor.innovation_rms:.3g}'})
@@ -196,7 +203,7 @@ class EkfEstimatorNode(Node):
 
     def release(self, msg: EstimatorState) -> None:
         self.last_msg = msg
-        self.pub_state.publish(msg)
+        publish_loop(self.pub_state, msg, self.diag)
 
     def publish_lost(self, k: int) -> None:
         msg = EstimatorState()
@@ -204,7 +211,7 @@ class EkfEstimatorNode(Node):
         msg.status = EstimatorState.STATUS_LOST
         msg.fault = self.fault
         self.last_msg = msg
-        self.pub_state.publish(msg)
+        publish_loop(self.pub_state, msg, self.diag)
 
 
 def main(args=None) -> None:

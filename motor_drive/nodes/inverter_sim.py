@@ -30,7 +30,7 @@ from motor_drive.core.config import check_fields, spec
 from motor_drive.core.scenario import build_blocks, DriveConfig
 from motor_drive.core.standstill.mam_physics import MamFrontEnd
 from motor_drive.nodes import conversions as conv
-from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
 from motor_drive.nodes.params import declare_config
 from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP, RESEND_PERIOD, RESULT_QOS, STATUS
 
@@ -140,8 +140,10 @@ class InverterSimNode(Node):
             resp.message = f'{req.source} does not hold the command authority ({self.owner} does)'
         elif req.claim:
             lease = req.lease if req.lease > 0 else self.settings.authority_lease
+            renewal = req.source == self.owner
             self._lease_until = math.inf if req.source == default else time.monotonic() + lease
-            self.set_owner(req.source, f'claimed by {req.source} for {lease:.1f} s')
+            if not renewal:
+                self.set_owner(req.source, f'claimed by {req.source} for {lease:.1f} s')
             resp.success = True
         else:
             self.set_owner(default, f'released by {req.source}')
@@ -149,14 +151,25 @@ class InverterSimNode(Node):
         resp.owner = self.owner
         return resp
 
-    def set_owner(self, owner: str, why: str) -> None:
-        """Hand the command authority over (published, and in the diagnostics)."""
-        if owner != self.owner:
-            self.plant.apply((0.0, 0.0), False)   # a new owner starts from a safe output
+    def set_owner(self, owner: str, why: str, safe: bool = False) -> None:
+        """
+        Hand the command authority over (published, and in the diagnostics).
+
+        A claim and an expired lease cut the output (the claimant starts from a safe
+        state; a dead holder's last command must not stay on); a release lets the
+        holder's last command play out over its sample, as the DSP's delay has it.
+        """
+        if safe or (owner != self.owner and owner != self.settings.default_source):
+            self.plant.apply((0.0, 0.0), False)
         self.owner = owner
         if owner == self.settings.default_source:
             self._lease_until = math.inf
         self.pub_authority.publish(String(data=owner))
+        waiting = self._last_msgs is not None and self.running
+        if waiting and self._last_msgs[0].command_authority != owner:
+            # the sample waiting for its command now belongs to the new owner: re-send it
+            self._last_msgs[0].command_authority = owner
+            publish_loop(self.pub_meas, self._last_msgs[0], self.diag)
         level = WARN if 'expired' in why else self.diag.level
         self.diag.set(level, f'command authority: {why}', command_authority=owner)
 
@@ -224,7 +237,7 @@ class InverterSimNode(Node):
         s = self.settings
         if time.monotonic() > self._lease_until:
             self.set_owner(s.default_source, f'lease of {self.owner} expired: output off, '
-                           f'back to {s.default_source}')
+                           f'back to {s.default_source}', safe=True)
         if not self.running and not self.finished:
             if (s.autostart or self._start_requested) and self.readers_matched():
                 self.start()
@@ -236,8 +249,8 @@ class InverterSimNode(Node):
         if now - self._resent_at > RESEND_PERIOD and now - self._waiting_since > RESEND_PERIOD:
             self._resent_at = now
             self.resends += 1
-            self.pub_meas.publish(self._last_msgs[0])
-            self.pub_truth.publish(self._last_msgs[1])
+            publish_loop(self.pub_meas, self._last_msgs[0], self.diag)
+            publish_loop(self.pub_truth, self._last_msgs[1], self.diag)
         if now - self._waiting_since > s.command_timeout and self.plant.enabled:
             self.plant.apply((0.0, 0.0), False)
             self.diag.set(ERROR, f'no voltage_command for sample {self.plant.k} within '
@@ -251,9 +264,10 @@ class InverterSimNode(Node):
         reuse = self._last_msgs or (None, None)
         msgs = (conv.measurement_to_msg(meas, frame, reuse[0]),
                 conv.truth_to_msg(self.plant.truth(), meas.t, frame, reuse[1]))
-        self.pub_meas.publish(msgs[0])          # the loop's message first
-        self.pub_truth.publish(msgs[1])
-        self._last_msgs = msgs
+        msgs[0].command_authority = self.owner
+        self._last_msgs = msgs                  # cached first: a re-send replays it
+        publish_loop(self.pub_meas, msgs[0], self.diag)          # the loop's message first
+        publish_loop(self.pub_truth, msgs[1], self.diag)
         if meas.k % self.settings.clock_every == 0:
             clock = ClockMsg()
             clock.clock = conv.stamp(meas.t)

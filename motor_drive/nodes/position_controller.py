@@ -24,7 +24,7 @@ from motor_drive.core.config import check_fields, spec
 from motor_drive.core.profiles import make_profile
 from motor_drive.core.scenario import drive_controller, DriveConfig
 from motor_drive.nodes import conversions as conv
-from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
 from motor_drive.nodes.params import declare_config, read_config
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
 
@@ -111,6 +111,8 @@ class PositionControllerNode(Node):
         self.commanded = x
 
     def on_measurement(self, msg: Measurement) -> None:
+        if msg.command_authority not in ('', self.get_name()):
+            return      # another source holds the command authority for this sample
         try:
             meas = conv.measurement_from_msg(msg)
         except conv.MessageError as exc:
@@ -121,8 +123,9 @@ class PositionControllerNode(Node):
                                 or self.pub_dq.get_subscription_count() < rec):
             return        # readers not matched yet: the inverter re-sends this sample
         if meas.k == self.last_k and self.last_msgs is not None:
-            self.pub_cmd.publish(self.last_msgs[0])   # the inverter re-sent sample k
-            self.pub_dq.publish(self.last_msgs[1])
+            # the inverter re-sent sample k
+            publish_loop(self.pub_cmd, self.last_msgs[0], self.diag)
+            publish_loop(self.pub_dq, self.last_msgs[1], self.diag)
             return
         if meas.k < self.last_k:
             self.diag.set(WARN, f'stale measurement k={meas.k}: ignored')
@@ -192,9 +195,9 @@ class PositionControllerNode(Node):
         frame = self.settings.frame_id
         msg, dq = conv.command_to_msgs(cmd, t, frame, self.get_name(),
                                        self.last_msgs or (None, None))
-        self.pub_cmd.publish(msg)       # the loop's message first
-        self.pub_dq.publish(dq)
-        self.last_msgs = (msg, dq)
+        self.last_msgs = (msg, dq)              # cached first: a re-send replays it
+        publish_loop(self.pub_cmd, msg, self.diag)       # the loop's message first
+        publish_loop(self.pub_dq, dq, self.diag)
         for pending in (self.est, self.meas):     # re-sent copies of answered samples
             for k in [k for k in pending if k <= cmd.k]:
                 del pending[k]

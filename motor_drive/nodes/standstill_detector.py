@@ -1,5 +1,5 @@
 """
-standstill_detector: MAM standstill position detection on request (Persson §5.4).
+standstill_detector: standstill position detection on request (Persson ch. 5).
 
 ``~/detect`` (Detect.srv) claims the inverter's command authority (the MAM excitation
 uses its power stage; the controller's commands are overridden meanwhile), runs the six
@@ -8,13 +8,20 @@ authority back, estimates the position with the reference table, publishes
 ``standstill_result`` (latched) and returns it. A refused claim, a refused, timed-out or
 non-finite measurement ends the detection as FAILED with the reason; the authority is
 released in every case (and its lease expires should this node die).
+
+``method: dc_alignment`` (the classical baseline, core.standstill.dc_alignment) commands
+the inverter through the lock-step loop instead: while it holds the authority, the
+measurements are stamped with its name, it answers each with a voltage command marked
+``start_up`` (not counted in the scenario), and estimator and controller stand aside.
 """
 
 import dataclasses
 import threading
+import time
 
-from motor_drive_msgs.msg import StandstillResult
+from motor_drive_msgs.msg import Measurement, StandstillResult, VoltageCommand
 from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure
+import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
@@ -22,11 +29,15 @@ from rclpy.node import Node
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import config_dir, DriveConfig
+from motor_drive.core.standstill.dc_alignment import DcAligner
 from motor_drive.core.standstill.mam import ReferenceTable, SEQUENCE
-from motor_drive.core.startup import mam_result
-from motor_drive.nodes.common import Diagnostics, ERROR, OK, run
+from motor_drive.core.startup import dc_alignment_result, mam_result
+from motor_drive.nodes import conversions as conv
+from motor_drive.nodes.common import Diagnostics, ERROR, make_executor, OK, run
 from motor_drive.nodes.params import declare_config
-from motor_drive.nodes.qos import RESULT_QOS
+from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS
+
+METHODS = ('mam', 'dc_alignment')
 
 __all__ = ['StandstillDetectorNode', 'main']
 
@@ -37,6 +48,9 @@ class StandstillDetectorSettings:
 
     measurement_timeout: float = dataclasses.field(default=2.0, metadata=spec(
         's', gt=0.0, le=600.0, doc='wall time to wait for one front-end measurement'))
+    sample_timeout: float = dataclasses.field(default=10.0, metadata=spec(
+        's', gt=0.0, le=3600.0, doc='DC alignment: wall time without a measurement before '
+        'it fails'))
     detect_on_start: bool = dataclasses.field(default=False, metadata=spec(
         doc='detect once by itself when the front end appears (ros2 launch start-up)'))
     frame_id: str = 'motor'
@@ -92,11 +106,21 @@ class StandstillDetectorNode(Node):
                                  i_hat=self.cfg.startup.i_hat)
         return self._call(self.front_end, req, f'MAM front end ({phase}, {sign:+d})').amplitude
 
-    def _claim(self, claim: bool) -> None:
+    def _claim(self, claim: bool, lease: float = None, wait: bool = True) -> None:
         """Claim (or release) the inverter's command authority for the detection."""
-        lease = self.settings.measurement_timeout * (len(SEQUENCE) + 1)
+        if lease is None:
+            lease = self.settings.measurement_timeout * (len(SEQUENCE) + 1)
         req = CommandAuthority.Request(source=self.get_name(), claim=claim, lease=lease)
+        if not wait:                  # a renewal while the loop runs
+            self.authority.call_async(req)
+            return
         self._call(self.authority, req, 'command authority ' + ('claim' if claim else 'release'))
+
+    def _release(self) -> None:
+        try:
+            self._claim(False)
+        except ConfigError as exc:          # the lease still ends it
+            self.diag.set(ERROR, f'could not give the command authority back: {exc}')
 
     def _measure_all(self) -> dict:
         """The six measurements of (5.12), holding the command authority meanwhile."""
@@ -104,10 +128,78 @@ class StandstillDetectorNode(Node):
         try:
             return {k: self._measure(*k) for k in SEQUENCE}
         finally:
+            self._release()
+
+    def _align(self):
+        """DC alignment through the lock-step loop, holding the command authority."""
+        cfg = self.cfg
+        aligner = DcAligner(cfg.dc_alignment, cfg.drive_model, cfg.inverter.T_s)
+        state = {'k': -1, 'cmd': None, 'seen': time.monotonic(), 'renewed': 0.0,
+                 'error': ''}
+        done = threading.Event()
+        name = self.get_name()
+        lease = 3.0 * self.settings.sample_timeout
+        # the per-sample path gets its own node and events executor: the multi-threaded
+        # executor that serves ~/detect answers a lock-step loop at ~15 samples/s
+        loop = rclpy.create_node(f'{name}_dc_alignment', context=self.context,
+                                 namespace=self.get_namespace())
+        pub = loop.create_publisher(VoltageCommand, 'voltage_command', LOCKSTEP)
+
+        def on_measurement(msg) -> None:
+            if msg.command_authority != name:
+                return
+            if int(msg.k) == state['k']:
+                pub.publish(state['cmd'])         # the inverter re-sent this sample
+                return
+            if done.is_set():
+                return
+            now = state['seen'] = time.monotonic()
+            if now - state['renewed'] > 1.0:
+                state['renewed'] = now
+                self._claim(True, lease, wait=False)
             try:
-                self._claim(False)
-            except ConfigError as exc:      # the lease still ends it
-                self.diag.set(ERROR, f'could not give the command authority back: {exc}')
+                meas = conv.measurement_from_msg(msg)
+            except conv.MessageError as exc:
+                state['error'] = f'DC alignment: bad measurement k={msg.k}: {exc}'
+                done.set()
+                return
+            u_ab = aligner.step(meas.i_ab)
+            cmd = VoltageCommand(k=meas.k, u_ab=list(u_ab), enabled=True, source=name,
+                                 start_up=True)
+            cmd.header.stamp = conv.stamp(meas.t)
+            cmd.header.frame_id = self.settings.frame_id
+            state['k'], state['cmd'] = meas.k, cmd
+            pub.publish(cmd)
+            if aligner.done:
+                done.set()
+
+        loop.create_subscription(Measurement, 'measurement', on_measurement, LOCKSTEP)
+        executor = make_executor(self.context)
+        executor.add_node(loop)
+
+        def spin() -> None:
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        stop = threading.Event()
+        thread = threading.Thread(target=spin, daemon=True)
+        thread.start()
+        try:
+            self._claim(True, lease)
+            while not done.wait(0.2):
+                if time.monotonic() - state['seen'] > self.settings.sample_timeout:
+                    raise ConfigError(f'DC alignment: no measurement within '
+                                      f'{self.settings.sample_timeout} s (is the loop running?)')
+            if state['error']:
+                raise ConfigError(state['error'])
+        finally:
+            done.set()
+            self._release()
+            stop.set()
+            thread.join()
+            executor.shutdown()
+            loop.destroy_node()
+        return dc_alignment_result(aligner.theta_e, aligner.samples * aligner.T_s,
+                                   cfg.drive_model)
 
     def detect_once(self) -> None:
         """The start-up sequence without an orchestrator: one detection at power-on."""
@@ -119,16 +211,19 @@ class StandstillDetectorNode(Node):
         msg = StandstillResult()
         msg.header.frame_id = self.settings.frame_id
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.method = 'mam'
-        if request.method not in ('', 'mam'):
+        msg.method = request.method or 'mam'
+        if msg.method not in METHODS:
             msg.status, msg.reason = StandstillResult.STATUS_FAILED, \
-                f'method {request.method!r} not offered here (mam)'
+                f'method {request.method!r} not offered here {METHODS}'
         elif not self._busy.acquire(blocking=False):
             msg.status, msg.reason = StandstillResult.STATUS_FAILED, 'a detection is running'
         else:
             try:
-                u = self._measure_all()
-                r = mam_result(self.cfg.startup, u, self.table, self.cfg.drive_model)
+                if msg.method == 'mam':
+                    r = mam_result(self.cfg.startup, self._measure_all(), self.table,
+                                   self.cfg.drive_model)
+                else:
+                    r = self._align()
                 msg.status = (StandstillResult.STATUS_SUCCEEDED if r.ok
                               else StandstillResult.STATUS_FAILED)
                 msg.reason = r.reason
@@ -152,8 +247,9 @@ class StandstillDetectorNode(Node):
 
 
 def main(args=None) -> None:
-    # multi-threaded: ~/detect waits for the front end's answers in its own thread
-    run(StandstillDetectorNode, args, lambda: MultiThreadedExecutor(num_threads=2))
+    # multi-threaded: ~/detect waits for the front end's answers (or the DC alignment's
+    # samples) in its own thread
+    run(StandstillDetectorNode, args, lambda: MultiThreadedExecutor(num_threads=3))
 
 
 if __name__ == '__main__':

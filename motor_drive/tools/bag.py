@@ -86,11 +86,12 @@ def read_trace(path, namespace: str = '') -> Trace:
             msg = ts.deserialize_cdr(raw, conn.msgtype)
             by_topic[conn.topic[len(prefix):]][int(msg.k)] = msg
     ks = sorted(set.intersection(*(set(v) for v in by_topic.values())))
-    # the start-up's samples (homing) are not the scenario's: counted, as in run_in_process
-    start_up = [k for k in ks if by_topic['voltage_command'][k].start_up]
-    ks = [k for k in ks if not by_topic['voltage_command'][k].start_up]
+    # the start-up's samples (DC alignment, homing) are not the scenario's: counted, as in
+    # run_in_process (the detector's commands have no estimate: count the commands)
+    commands = by_topic['voltage_command']
+    ks = [k for k in ks if not commands[k].start_up]
     trace = Trace(len(ks))
-    trace.start_up_samples = len(start_up)
+    trace.start_up_samples = sum(1 for c in commands.values() if c.start_up)
     d = trace.data
     for i, k in enumerate(ks):
         m, tr = by_topic['measurement'][k], by_topic['plant_truth'][k]

@@ -139,6 +139,10 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
                         reason = why
                         break
                 start_future = start.call_async(Trigger.Request())
+            failed = (info.get('startup') or {}).get('failed')
+            if failed:                    # a start-up that runs in the loop was refused
+                reason = failed
+                break
             if state['end_k'] is not None and state['k'] >= state['end_k']:
                 completed, reason = True, 'finished'
                 break

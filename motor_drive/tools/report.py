@@ -32,7 +32,8 @@ def format_report(name: str, summary: dict) -> str:
 
 def startup_summary(r, x0: float) -> dict:
     """The start-up's entry of summary.json from a core.startup.StartupResult."""
-    return {'true_x0_m': x0, 'method': r.method, 'ok': r.ok, 'reason': r.reason, 'position_m': r.position,
+    return {'true_x0_m': x0, 'method': r.method, 'ok': r.ok, 'reason': r.reason,
+            'position_m': r.position,
             'position_std_m': r.position_std, 'theta_e_rad': r.theta_e,
             'polarity_resolved': r.polarity_resolved, 'measurements': r.measurements,
             'duration_s': r.duration, 'homing_s': r.homing_duration,

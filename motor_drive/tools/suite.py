@@ -2,11 +2,11 @@
 motor_drive_suite: run a scenario through the ROS 2 graph, each node its own process.
 
 Starts inverter_sim, ekf_estimator and position_controller (and standstill_detector for a
-MAM start-up) with a params file generated from the scenario, runs the start-up sequence
-(detect, initialise the EKF, start), records every topic to a rosbag2 MCAP bag, shows
-progress, and writes summary.json and plot.png from the bag. Ctrl-C, a node that dies, or
-the end of the run shut every process down (SIGINT, then SIGTERM, then SIGKILL) and close
-the bag.
+MAM or DC-alignment start-up) with a params file generated from the scenario, runs the
+start-up sequence (detect, initialise the EKF, start), records every topic to a rosbag2
+MCAP bag, shows progress, and writes summary.json and plot.png from the bag. Ctrl-C, a
+node that dies, or the end of the run shut every process down (SIGINT, then SIGTERM, then
+SIGKILL) and close the bag.
 """
 
 import argparse
@@ -50,9 +50,14 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
     (for ros2 launch; with a MAM start-up the detector detects at power-on and inverter
     and estimator wait for its result); otherwise the suite runs the start-up sequence,
     starts the inverter through ``~/start``, and every node also waits for the suite's
-    recorder to be matched before its first output.
+    recorder to be matched before its first output. A DC-alignment start-up needs the
+    loop running while it detects: the estimator waits for its result, the inverter not.
     """
-    launch_startup = autostart and cfg.startup.method == 'mam'
+    method = cfg.startup.method
+    if autostart and method == 'dc_alignment':
+        raise ConfigError('startup.method = dc_alignment is orchestrated by '
+                          'motor_drive_suite; the launch params support known and mam')
+    launch_startup = autostart and method == 'mam'
     node = {'recorder': not autostart, 'require_standstill': launch_startup,
             'detect_on_start': launch_startup}
     data = {
@@ -60,36 +65,60 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
         '/**/inverter_sim': {'ros__parameters': {'node': {
             'mode': mode, 'realtime_rate': realtime_rate, 'autostart': autostart}}},
     }
+    if method == 'dc_alignment':
+        data['/**/ekf_estimator'] = {'ros__parameters': {'node': {'require_standstill': True}}}
     path.write_text(f'# Generated from scenario {cfg.run.name} by motor_drive_suite '
                     f'--write-params.\n' + yaml.safe_dump(data, sort_keys=False))
 
 
-def mam_startup(node, wait) -> tuple:
-    """
-    The start-up sequence: MAM detection, then the EKF initialised from the result.
-
-    Returns (ok, reason, result as a dict). A failed detection stops the run before the
-    drive enables (the estimator marks itself LOST as well).
-    """
+def _result_info(r) -> dict:
     from motor_drive_msgs.msg import StandstillResult
+    return {'method': r.method, 'ok': r.status == StandstillResult.STATUS_SUCCEEDED,
+            'reason': r.reason, 'position_m': r.position, 'position_std_m': r.position_std,
+            'theta_e_rad': r.theta_e, 'polarity_resolved': r.polarity_resolved,
+            'measurements': r.measurements, 'duration_s': r.duration}
+
+
+def detect_startup(node, wait, method: str) -> tuple:
+    """
+    The start-up sequence: standstill detection, then the EKF initialised from the result.
+
+    MAM measures before the loop runs: detect, ~/reset the estimator, return. DC alignment
+    runs in the loop: return once the detector holds the command authority (the recorder
+    then starts the inverter); the estimator initialises itself from standstill_result,
+    and the result's ``info`` arrives when the alignment ends (``failed`` set if refused).
+    Returns (ok, reason, info). A failed detection stops the run before the drive enables.
+    """
     from motor_drive_msgs.srv import Detect, ResetEstimator
+    from std_msgs.msg import String
+    from motor_drive.nodes.qos import AUTHORITY_QOS
     detect = node.create_client(Detect, '/standstill_detector/detect')
     reset = node.create_client(ResetEstimator, '/ekf_estimator/reset')
     for client, name in ((detect, 'standstill_detector'), (reset, 'ekf_estimator')):
         if not wait(client.service_is_ready, 30.0):
             return False, f'{name} service not available', None
-    future = detect.call_async(Detect.Request(method='mam'))
+    owner = {}
+    node.create_subscription(String, '/command_authority',
+                             lambda m: owner.update(name=m.data), AUTHORITY_QOS)
+    future = detect.call_async(Detect.Request(method=method))
+    if method == 'dc_alignment':
+        info = {'method': method, 'ok': False, 'pending': True}
+
+        def on_result(f):
+            info.update(_result_info(f.result().result), pending=False)
+            info['failed'] = '' if info['ok'] else f'DC alignment failed: {info["reason"]}'
+        future.add_done_callback(on_result)
+        if not wait(lambda: owner.get('name') == 'standstill_detector' or future.done(), 30.0):
+            return False, 'standstill_detector did not take the command authority', info
+        return (True, '', info) if not future.done() or info['ok'] else (
+            False, info['failed'], info)
     if not wait(future.done, 60.0):
         return False, 'standstill detection did not answer within 60 s', None
-    r = future.result().result
-    info = {'method': r.method, 'ok': r.status == StandstillResult.STATUS_SUCCEEDED,
-            'reason': r.reason, 'position_m': r.position, 'position_std_m': r.position_std,
-            'theta_e_rad': r.theta_e, 'polarity_resolved': r.polarity_resolved,
-            'measurements': r.measurements, 'duration_s': r.duration}
+    info = _result_info(future.result().result)
     if not info['ok']:
-        return False, f'standstill detection failed: {r.reason}', info
-    future = reset.call_async(ResetEstimator.Request(position=r.position,
-                                                     position_std=r.position_std))
+        return False, f'standstill detection failed: {info["reason"]}', info
+    future = reset.call_async(ResetEstimator.Request(position=info['position_m'],
+                                                     position_std=info['position_std_m']))
     if not wait(future.done, 30.0) or not future.result().success:
         return False, 'ekf_estimator did not accept the initial position', info
     return True, '', info
@@ -158,16 +187,18 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     bag = out / 'bag'
     if bag.exists():
         shutil.rmtree(bag)      # a re-run replaces the previous run in the same directory
-    mam = cfg.startup.method == 'mam'
-    if cfg.startup.method == 'dc_alignment':
-        raise ConfigError('startup.method = dc_alignment runs in-process only '
-                          '(motor_drive_scenario); the graph offers known and mam')
-    result = record(bag, cfg.n_samples, lambda: Processes(out, params, env, composed, mam),
-                    progress=progress, timeout=timeout, prepare=mam_startup if mam else None)
+    method = cfg.startup.method
+    detector = method != 'known'
+    prepare = (lambda node, wait: detect_startup(node, wait, method)) if detector else None
+    result = record(bag, cfg.n_samples, lambda: Processes(out, params, env, composed, detector),
+                    progress=progress, timeout=timeout, prepare=prepare)
     trace = read_trace(bag)
-    if result.get('startup'):
-        result['startup'].update(true_x0_m=cfg.run.x0,
-                                 homing_s=trace.start_up_samples * cfg.inverter.T_s)
+    su = result.get('startup')
+    if su and 'duration_s' in su:
+        # the start-up's samples: the DC alignment's (commanded by the detector), homing's
+        in_loop = su['duration_s'] if method == 'dc_alignment' else 0.0
+        su.update(true_x0_m=cfg.run.x0,
+                  homing_s=trace.start_up_samples * cfg.inverter.T_s - in_loop)
     inverter = read_diagnostics(bag).get('/inverter_sim', (0, '', {}))[2]
     extra = {'completed': result['completed'], 'stop_reason': result['reason'],
              'startup': result.get('startup'),

@@ -11,3 +11,4 @@ bool encoder_valid          # true when an encoder position is present (evaluati
 float64 encoder_position    # encoder position [m] (linear) or [rad] (rotary)
 float64 encoder_velocity    # speed from the reference sensor [m/s] or [rad/s]
 bool output_enabled         # false while the inverter output is disabled (safe state)
+string command_authority    # who commands sample k (CommandAuthority.srv); only it answers

@@ -34,7 +34,6 @@ def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
 
 def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     """L-redetect: the estimator holds the lost sample, the detector claims the inverter."""
-    from rosbags.highlevel import AnyReader
     cfg = load_scenario(resolve_scenario('l_redetect'))
     summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=240,
                         make_plot=False)
@@ -44,13 +43,34 @@ def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     graph = read_trace(tmp_path / 'bag')
     assert graph.start_up_samples == local.start_up_samples
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
-    with AnyReader([tmp_path / 'bag']) as bag:
-        conns = [c for c in bag.connections if c.topic == '/command_authority']
-        owners = [bag.deserialize(raw, c.msgtype).data
-                  for c, _t, raw in bag.messages(connections=conns)]
     # start-up, then one claim per re-detection attempt, each given back
-    assert owners == ['position_controller'] + ['standstill_detector', 'position_controller'] * (
-        1 + len(local.redetections))
+    handovers = ['standstill_detector', 'position_controller'] * (1 + len(local.redetections))
+    assert _owners(tmp_path / 'bag') == ['position_controller'] + handovers
+
+
+def test_dc_alignment_through_the_graph_equals_in_process(tmp_path, domain_id):
+    """The detector commands the loop (start_up samples); estimator and controller wait."""
+    cfg = load_scenario(resolve_scenario('l_e2_startup'), {
+        'run': {'duration': 0.05}, 'startup': {'method': 'dc_alignment', 'homing': False},
+        'dc_alignment': {'step_time': 0.1, 'ramp_time': 0.02}})
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=120,
+                        make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    assert summary['startup']['ok'] and summary['startup']['method'] == 'dc_alignment'
+    local = run_in_process(cfg)
+    graph = read_trace(tmp_path / 'bag')
+    assert graph.start_up_samples == local.start_up_samples == round(0.2 / cfg.inverter.T_s)
+    np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
+    assert _owners(tmp_path / 'bag') == ['position_controller', 'standstill_detector',
+                                         'position_controller']
+
+
+def _owners(bag_path) -> list:
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag_path]) as bag:
+        conns = [c for c in bag.connections if c.topic == '/command_authority']
+        return [bag.deserialize(raw, c.msgtype).data
+                for c, _t, raw in bag.messages(connections=conns)]
 
 
 def _detect(probe, front_end=True):

@@ -59,3 +59,17 @@ def test_shipped_params_file_is_the_generated_one(tmp_path):
     write_params(cfg, fresh, autostart=True)
     shipped = CONFIG / 'nodes' / 'sensorless_linear.yaml'
     assert yaml.safe_load(shipped.read_text()) == yaml.safe_load(fresh.read_text())
+
+
+def test_launch_params_refuse_a_start_up_that_needs_the_suite(tmp_path):
+    """DC alignment runs in the loop before the drive: motor_drive_suite orchestrates it."""
+    import dataclasses
+    from motor_drive.core.errors import ConfigError
+    cfg = load_scenario(resolve_scenario('l_e2_startup'))
+    dc = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup,
+                                                              method='dc_alignment'))
+    with pytest.raises(ConfigError, match='dc_alignment is orchestrated by motor_drive_suite'):
+        write_params(dc, tmp_path / 'p.yaml', autostart=True)
+    write_params(dc, tmp_path / 'p.yaml')       # the suite's own params: accepted
+    data = yaml.safe_load((tmp_path / 'p.yaml').read_text())
+    assert data['/**/ekf_estimator']['ros__parameters']['node']['require_standstill']

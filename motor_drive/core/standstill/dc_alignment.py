@@ -16,7 +16,7 @@ from motor_drive.core.config import check_fields, spec
 from motor_drive.core.control.pi import PiController
 from motor_drive.core.transforms import inverse_clarke
 
-__all__ = ['DcAlignmentConfig', 'DcAlignmentResult', 'align']
+__all__ = ['DcAlignmentConfig', 'DcAlignmentResult', 'DcAligner', 'align']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,29 +49,58 @@ class DcAlignmentResult:
     peak_current: float      # largest phase current (A)
 
 
+class DcAligner:
+    """
+    The two steps, one sample per ``step``: PI current control in alpha/beta towards a
+    current vector at angle_1, then at angle_2 (each ramped over ramp_time).
+
+    Runs in-process (``align``) and in the standstill_detector node alike.
+    """
+
+    def __init__(self, cfg: DcAlignmentConfig, model, T_s: float) -> None:
+        self.cfg = cfg
+        w = cfg.current_bandwidth
+        self.pis = [PiController(model.L * w, model.R * w, T_s, 2 * cfg.current)
+                    for _ in range(2)]
+        self.T_s = T_s
+        self.n_step = int(round(cfg.step_time / T_s))
+        self.n_ramp = max(int(round(cfg.ramp_time / T_s)), 1)
+        self.samples = 0
+
+    @property
+    def done(self) -> bool:
+        return self.samples >= 2 * self.n_step
+
+    @property
+    def theta_e(self) -> float:
+        """The electrical angle once aligned (rad, in [0, 2 pi))."""
+        return self.cfg.angle_2 % (2 * math.pi)
+
+    def step(self, i_ab) -> tuple:
+        """Return the alpha/beta voltage of this sample from the measured currents."""
+        k = self.samples % self.n_step
+        angle = self.cfg.angle_1 if self.samples < self.n_step else self.cfg.angle_2
+        i_ref = self.cfg.current * min(1.0, (k + 1) / self.n_ramp)
+        ref = (i_ref * math.cos(angle), i_ref * math.sin(angle))
+        self.samples += 1
+        return tuple(pi.output(r - i, False) for pi, r, i in zip(self.pis, ref, i_ab))
+
+
 def align(plant, cfg: DcAlignmentConfig, model) -> DcAlignmentResult:
     """
-    Run the two steps on ``plant`` (a SimulatedPlant), PI current control in alpha/beta.
+    Run the two steps on ``plant`` (a SimulatedPlant).
 
-    ``model`` is the drive's LinearPmsmParams (R, L for the PI). Returns the result; the
-    plant is left at rest with the output applied at the final angle.
+    ``model`` is the drive's LinearPmsmParams (R, L for the PI). Returns the result with
+    travel and peak current from the plant's truth; the plant is left at rest with the
+    output applied at the final angle.
     """
-    T_s = plant.inverter.T_s
-    w = cfg.current_bandwidth
-    pis = [PiController(model.L * w, model.R * w, T_s, 2 * cfg.current) for _ in range(2)]
+    aligner = DcAligner(cfg, model, plant.inverter.T_s)
     x_start = plant.x[3]
     travel = peak = 0.0
-    n_step = int(round(cfg.step_time / T_s))
-    n_ramp = max(int(round(cfg.ramp_time / T_s)), 1)
-    for angle in (cfg.angle_1, cfg.angle_2):
-        for k in range(n_step):
-            i_ref = cfg.current * min(1.0, (k + 1) / n_ramp)
-            ref = (i_ref * math.cos(angle), i_ref * math.sin(angle))
-            m = plant.measure()
-            u = [pi.output(r - i, False) for pi, r, i in zip(pis, ref, m.i_ab)]
-            plant.apply(tuple(u), True)
-            plant.advance()
-            travel = max(travel, abs(plant.x[3] - x_start))
-            peak = max(peak, max(abs(i) for i in inverse_clarke(plant.x[0], plant.x[1])))
-    return DcAlignmentResult(theta_e=cfg.angle_2 % (2 * math.pi), travel=travel,
-                             duration=2 * n_step * T_s, peak_current=peak)
+    while not aligner.done:
+        plant.apply(aligner.step(plant.measure().i_ab), True)
+        plant.advance()
+        travel = max(travel, abs(plant.x[3] - x_start))
+        peak = max(peak, max(abs(i) for i in inverse_clarke(plant.x[0], plant.x[1])))
+    return DcAlignmentResult(theta_e=aligner.theta_e, travel=travel,
+                             duration=aligner.samples * aligner.T_s, peak_current=peak)
