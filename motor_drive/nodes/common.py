@@ -2,6 +2,7 @@
 
 import os
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import rclpy
@@ -77,23 +78,30 @@ class Diagnostics:
         self.pub.publish(arr)
 
 
-def publish_loop(pub, msg, diag: Diagnostics) -> bool:
+def publish_loop(pub, msg, diag: Diagnostics, patience: float = 5.0) -> bool:
     """
-    Publish a lock-step message; a refused write is reported, not fatal.
+    Publish a lock-step message; wait while a reader catches up; report, never crash.
 
     Fast DDS refuses a keep-all write when a reader lags so far behind that the writer's
-    history is full (a starved recorder on a loaded machine). The loop heals itself: the
-    inverter re-sends the sample it waits on, and every node answers a re-sent sample from
-    the message it cached before publishing.
+    history is full (a starved recorder on a loaded machine). Retrying for up to
+    ``patience`` seconds lets it drain, so the loop slows down instead of losing a
+    message (LOCKSTEP). If it still fails the loop heals itself: the inverter re-sends the
+    sample it waits on, and every node answers a re-sent sample from its cache.
     """
-    try:
-        pub.publish(msg)
-        return True
-    except RCLError as exc:
-        diag.failed_publishes += 1
-        diag.set(WARN, f'publish on {pub.topic_name} refused ({str(exc).splitlines()[0]}); '
-                 'the re-send retries', failed_publishes=diag.failed_publishes)
-        return False
+    delay, waited = 0.001, 0.0
+    while True:
+        try:
+            pub.publish(msg)
+            return True
+        except RCLError as exc:
+            if waited >= patience:
+                diag.failed_publishes += 1
+                diag.set(WARN, f'publish on {pub.topic_name} refused for {waited:.1f} s '
+                         f'({str(exc).splitlines()[0]})', failed_publishes=diag.failed_publishes)
+                return False
+        time.sleep(delay)
+        waited += delay
+        delay = min(2 * delay, 0.1)
 
 
 def make_executor(context=None):

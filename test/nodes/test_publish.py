@@ -1,0 +1,43 @@
+"""publish_loop: a refused lock-step write waits for the reader, then reports (no crash)."""
+
+from motor_drive.nodes.common import publish_loop, RCLError, WARN
+
+
+class FakePublisher:
+    """Refuses the first ``refusals`` writes, as Fast DDS does with a full keep-all history."""
+
+    topic_name = '/measurement'
+
+    def __init__(self, refusals: int) -> None:
+        self.refusals = refusals
+        self.sent = []
+
+    def publish(self, msg) -> None:
+        if self.refusals > 0:
+            self.refusals -= 1
+            raise RCLError('Failed to publish: cannot publish data')
+        self.sent.append(msg)
+
+
+class FakeDiagnostics:
+    def __init__(self) -> None:
+        self.failed_publishes = 0
+        self.calls = []
+
+    def set(self, level, message, **values) -> None:
+        self.calls.append((level, message, values))
+
+
+def test_a_refused_write_is_retried_until_the_reader_caught_up():
+    pub, diag = FakePublisher(refusals=3), FakeDiagnostics()
+    assert publish_loop(pub, 'k=7', diag)
+    assert pub.sent == ['k=7'] and diag.failed_publishes == 0 and not diag.calls
+
+
+def test_a_write_refused_beyond_patience_is_reported_not_raised():
+    pub, diag = FakePublisher(refusals=10 ** 6), FakeDiagnostics()
+    assert not publish_loop(pub, 'k=7', diag, patience=0.02)
+    assert pub.sent == [] and diag.failed_publishes == 1
+    level, message, values = diag.calls[-1]
+    assert level == WARN and '/measurement refused' in message
+    assert values == {'failed_publishes': 1}
