@@ -1,12 +1,13 @@
 """
-Sensorless linear drive on a real ROS 2 install: MAM start-up, then Persson L-E2.
+Sensorless linear drive on a real ROS 2 install: MAM start-up and homing, then Persson L-E2.
 
     ros2 launch motor_drive sensorless_linear.launch.py [params_file:=...] [record:=true]
 
 Starts inverter_sim, ekf_estimator, position_controller and standstill_detector with one
 params file (generate one from any scenario with ``motor_drive_suite SCENARIO
 --write-params FILE``). With the shipped file the detector detects at power-on, the
-estimator initialises from its result, and only then does the inverter start. With
+estimator initialises from its result, and only then does the inverter start; the
+controller homes to the lower end stop before the profile runs. With
 record:=true, ``ros2 bag record`` writes every topic to MCAP. Discovery stays on
 localhost unless ROS_AUTOMATIC_DISCOVERY_RANGE is set otherwise.
 """

@@ -88,8 +88,9 @@ class PositionControllerNode(Node):
         self.cfg = read_config(self, DriveConfig, DriveConfig())
         old = self.controller
         self.controller = drive_controller(self.cfg)
-        self.controller.fault, self.controller.t0 = old.fault, old.t0
-        self.controller.homing = old.homing       # a homing move in progress goes on
+        # the latched fault, the scenario clock and a homing move in progress go on
+        for name in ('fault', 'estimator_fault', 't0', 'homing', 'homings'):
+            setattr(self.controller, name, getattr(old, name))
         self.reference = make_profile(self.cfg.reference)
         self.diag.set(self.diag.level, f're-tuned: i_max {self.cfg.controller.i_max} A, '
                       f'K_q = [{self.controller.core.K_q[0]:.1f}, '
