@@ -54,7 +54,7 @@ class CommandSample:
     u_d: float = 0.0
     u_q: float = 0.0
     position_ref: float = 0.0
-    start_up: bool = False      # a sample of the start-up sequence (homing), not the run's
+    start_up: bool = False      # a start-up sample (DC alignment, homing), not the run's
     home_shift: float = None    # homing ended here: add this to the position estimate (m)
 
 
@@ -162,10 +162,12 @@ class DriveController:
         return self.homings[-1]
 
     def clear(self) -> None:
-        """Clear a latched fault (operator action)."""
+        """Clear a latched fault (operator action); an interrupted homing starts afresh."""
         self.fault = ''
         self.estimator_fault = False
         self.core.reset()
+        if self.homing is not None and self.homing.active and self.homing.samples:
+            self.homing = self._new_homing()
 
     def disabled(self, k: int, x_ref: float = 0.0) -> CommandSample:
         """Return the safe command of sample k."""

@@ -247,5 +247,5 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
             if progress is not None and trace.n % 1000 == 1:
                 progress(trace.n - 1, n)
         plant.advance()
-    trace.startup = with_homing(startup, (controller.homings or [None])[0])
+    trace.startup = with_homing(startup, controller.homings)
     return trace

@@ -59,6 +59,11 @@ class StartupConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.redetect and self.method != 'mam':
+            # DC alignment would command the loop in the middle of a run; known has no
+            # detection to repeat
+            raise ConfigError(f'startup.redetect = true needs startup.method = mam, '
+                              f'not {self.method!r}')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,7 +80,7 @@ class StartupResult:
     measurements: int
     duration: float           # s, of the detection
     travel: float             # m
-    homing_duration: float = 0.0    # s (core.homing), 0 without homing
+    homing_duration: float = 0.0    # s, of every homing move (core.homing); 0 without
     homing_shift: float = 0.0       # m, whole periods added to the detected position
 
 
@@ -132,13 +137,18 @@ def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
     raise ConfigError(f'startup.method = {cfg.method!r}: nothing to detect')
 
 
-def with_homing(result: StartupResult, homing) -> StartupResult:
-    """Return the start-up result including the homing move (core.homing.Homing)."""
-    if result is None or homing is None or not result.ok:
+def with_homing(result: StartupResult, homings) -> StartupResult:
+    """
+    Return the start-up result including its homing (the first of ``homings``, a list of
+    core.homing.Homing); homing_duration is that of every homing move of the run.
+    """
+    if result is None or not homings or not result.ok:
         return result
-    reason = 'homing did not end' if homing.active else homing.reason
-    return dataclasses.replace(result, ok=homing.ok, reason=reason,
-                               homing_duration=homing.duration, homing_shift=homing.shift)
+    first = homings[0]
+    reason = 'homing did not end' if first.active else first.reason
+    return dataclasses.replace(result, ok=first.ok, reason=reason,
+                               homing_duration=sum(h.duration for h in homings),
+                               homing_shift=first.shift)
 
 
 class Redetection:

@@ -13,9 +13,11 @@ the detector's DC alignment) are not estimated.
 """
 
 import dataclasses
+import time
 
 from motor_drive_msgs.msg import EstimatorState, Measurement, StandstillResult
 from motor_drive_msgs.srv import Detect, ResetEstimator, ShiftEstimate
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -46,6 +48,9 @@ class EkfEstimatorSettings:
         doc='estimate only after a standstill_result initialised the filter'))
     recorder: bool = dataclasses.field(default=False, metadata=spec(
         doc='before the first estimate, wait for a recorder to match estimator_state'))
+    redetect_timeout: float = dataclasses.field(default=30.0, metadata=spec(
+        's', gt=0.0, le=3600.0, doc='wall time to wait for a re-detection before the held '
+        'estimate goes out LOST'))
     drive_source: str = dataclasses.field(default='position_controller', metadata=spec(
         doc='estimate the samples this source commands (Measurement.command_authority)'))
 
@@ -65,7 +70,8 @@ class EkfEstimatorNode(Node):
         self.startup = cfg.startup
         self.redetect = (Redetection(cfg.startup, cfg.inverter.T_s)
                          if cfg.startup.redetect and cfg.startup.method != 'known' else None)
-        self.held = None              # the estimate waiting for a re-detection
+        self.held = None              # the estimate waiting for a re-detection ...
+        self._held_since = 0.0        # ... since this wall time
         self.last_k = None
         self.initialised = not self.settings.require_standstill
         self.last_msg = None          # answer to a re-sent measurement
@@ -78,6 +84,8 @@ class EkfEstimatorNode(Node):
         self.create_service(ResetEstimator, '~/reset', self.on_reset)
         self.create_service(ShiftEstimate, '~/shift', self.on_shift)
         self.detect = self.create_client(Detect, 'standstill_detector/detect')
+        if self.redetect is not None:
+            self.create_timer(0.25, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(StandstillResult, 'standstill_result', self.on_standstill,
                                  RESULT_QOS)
         self.diag.set(OK, f'ready ({cfg.ekf.implementation} EKF, convention '
@@ -156,7 +164,7 @@ class EkfEstimatorNode(Node):
         lock_lost = est.status != STATUS_TRACKING     # the monitor's verdict (not the stream's)
         if self.fault:
             est = dataclasses.replace(est, status=STATUS_LOST, fault=self.fault)
-        elif est.fault and self.diag.level == OK:
+        elif est.fault and self.diag.level != ERROR:
             self.diag.set(ERROR, f'lock lost: {est.fault}')
         frame = self.settings.frame_id
         msg = conv.estimate_to_msg(est, meas.t, frame, self._msg)
@@ -184,20 +192,36 @@ class EkfEstimatorNode(Node):
                           'standstill_detector/detect not available')
             self.release(msg)
             return
-        self.held = msg
+        self.held, self._held_since = msg, time.monotonic()
         self.diag.set(WARN, f'lock lost: re-detection {self.redetect.attempts} of '
                       f'{self.startup.redetect_attempts}')
         future = self.detect.call_async(Detect.Request(method=self.startup.method))
-        future.add_done_callback(lambda f: self.on_redetected(f.result()))
+        future.add_done_callback(self.on_redetected)
 
-    def on_redetected(self, resp) -> None:
-        r = resp.result if resp is not None else None
+    def watchdog(self) -> None:
+        timeout = self.settings.redetect_timeout
+        if self.held is not None and time.monotonic() - self._held_since > timeout:
+            self.end_redetection(None, f'no answer within {timeout} s')
+
+    def on_redetected(self, future) -> None:
+        try:
+            r = future.result().result
+        except Exception as exc:          # noqa: BLE001 - the reason goes to diagnostics
+            r, why = None, f'{type(exc).__name__}: {exc}'
+        else:
+            why = r.reason
+        self.end_redetection(r, why)
+
+    def end_redetection(self, r, why: str) -> None:
+        """Re-initialise from a successful result; publish the held estimate either way."""
+        if self.held is None:
+            return                        # the answer came after the timeout
         if r is not None and r.status == StandstillResult.STATUS_SUCCEEDED:
             self.estimator.reset(r.position, r.position_std, homing=self.startup.homing)
             self.fault = ''
             self.diag.set(OK, f're-detected by {r.method} at {1e3 * r.position:.2f} mm')
         else:
-            self.diag.set(ERROR, f're-detection failed: {r.reason if r else "no answer"}')
+            self.diag.set(ERROR, f're-detection failed: {why}')
         msg, self.held = self.held, None
         self.release(msg)
 

@@ -86,7 +86,7 @@ class InverterSimNode(Node):
                                        prefix='node.')
         self.plant, *_ = build_blocks(self.cfg)
         self.n_samples = self.cfg.n_samples     # of the scenario, after the start-up
-        self.start_up_samples = 0       # commanded as start-up (homing): not counted
+        self.start_up_samples = 0       # commanded as start-up (DC alignment, homing)
         self.finished = False
         self.running = False
         self.missed_deadlines = 0
@@ -209,6 +209,8 @@ class InverterSimNode(Node):
         return response
 
     def on_standstill(self, msg: StandstillResult) -> None:
+        if self.running or self.finished:
+            return                # a re-detection's result: the estimator handles it
         self._standstill_ok = msg.status == StandstillResult.STATUS_SUCCEEDED
         if not self._standstill_ok:
             self.diag.set(ERROR, f'standstill detection failed: {msg.reason}: not starting')
@@ -286,7 +288,7 @@ class InverterSimNode(Node):
             # not the holder of the command authority: overridden, the sample advances
             self.overridden_commands += 1
             u_ab, enabled = (0.0, 0.0), False
-        elif fault and self.diag.level == OK:
+        elif fault and self.diag.level != ERROR:
             self.diag.set(WARN, f'output disabled by {msg.source}: {fault}')
         self.start_up_samples += bool(msg.start_up)
         if self.settings.mode == 'realtime':

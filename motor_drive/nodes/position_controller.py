@@ -148,13 +148,14 @@ class PositionControllerNode(Node):
         """Position reference at scenario time t: the last position_command, or the profile."""
         return self.commanded if self.commanded is not None else self.reference(t)
 
-    def try_step(self, k: int) -> None:
+    def try_step(self, k: int, timed_out: bool = False) -> None:
         if k not in self.meas or self.shifting is not None:
             return
         est = self.est.pop(k, None)
         ctl = self.controller
-        if est is None and not self.sensored and (not ctl.fault or ctl.estimator_fault):
-            return      # wait for the estimate of this sample (also a LOST one: re-detection)
+        waiting = not ctl.fault or ctl.estimator_fault     # also for a LOST one: re-detection
+        if est is None and not self.sensored and waiting and not timed_out:
+            return      # wait for the estimate of this sample
         meas, _ = self.meas.pop(k)
         if est is None and not self.sensored:
             cmd = self.controller.disabled(k)
@@ -213,10 +214,9 @@ class PositionControllerNode(Node):
         now = time.monotonic()
         for k, (_meas, t_rx) in sorted(self.meas.items()):
             if now - t_rx > self.settings.estimate_timeout:
-                self.controller.estimator_fault = False     # silent: answer without it
                 self.controller.trip(f'no estimator_state for sample {k} within '
                                      f'{self.settings.estimate_timeout} s')
-                self.try_step(k)
+                self.try_step(k, timed_out=True)        # answer it without the estimate
 
 
 def main(args=None) -> None:

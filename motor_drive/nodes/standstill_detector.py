@@ -33,7 +33,7 @@ from motor_drive.core.standstill.dc_alignment import DcAligner
 from motor_drive.core.standstill.mam import ReferenceTable, SEQUENCE
 from motor_drive.core.startup import dc_alignment_result, mam_result
 from motor_drive.nodes import conversions as conv
-from motor_drive.nodes.common import Diagnostics, ERROR, make_executor, OK, run
+from motor_drive.nodes.common import Diagnostics, ERROR, make_executor, OK, publish_loop, run
 from motor_drive.nodes.params import declare_config
 from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS
 
@@ -51,6 +51,8 @@ class StandstillDetectorSettings:
     sample_timeout: float = dataclasses.field(default=10.0, metadata=spec(
         's', gt=0.0, le=3600.0, doc='DC alignment: wall time without a measurement before '
         'it fails'))
+    recorder: bool = dataclasses.field(default=False, metadata=spec(
+        doc='DC alignment: wait for a recorder to match voltage_command as well'))
     detect_on_start: bool = dataclasses.field(default=False, metadata=spec(
         doc='detect once by itself when the front end appears (ros2 launch start-up)'))
     frame_id: str = 'motor'
@@ -124,21 +126,22 @@ class StandstillDetectorNode(Node):
 
     def _measure_all(self) -> dict:
         """The six measurements of (5.12), holding the command authority meanwhile."""
-        self._claim(True)
         try:
+            self._claim(True)       # inside: a claim that timed out may still be granted
             return {k: self._measure(*k) for k in SEQUENCE}
         finally:
             self._release()
 
     def _align(self):
         """DC alignment through the lock-step loop, holding the command authority."""
-        cfg = self.cfg
+        cfg, settings = self.cfg, self.settings
         aligner = DcAligner(cfg.dc_alignment, cfg.drive_model, cfg.inverter.T_s)
         state = {'k': -1, 'cmd': None, 'seen': time.monotonic(), 'renewed': 0.0,
                  'error': ''}
-        done = threading.Event()
+        done = threading.Event()        # the last alignment command is out ...
+        applied = threading.Event()     # ... and the inverter has applied it
         name = self.get_name()
-        lease = 3.0 * self.settings.sample_timeout
+        lease = 3.0 * settings.sample_timeout
         # the per-sample path gets its own node and events executor: the multi-threaded
         # executor that serves ~/detect answers a lock-step loop at ~15 samples/s
         loop = rclpy.create_node(f'{name}_dc_alignment', context=self.context,
@@ -148,10 +151,12 @@ class StandstillDetectorNode(Node):
         def on_measurement(msg) -> None:
             if msg.command_authority != name:
                 return
-            if int(msg.k) == state['k']:
-                pub.publish(state['cmd'])         # the inverter re-sent this sample
+            k = int(msg.k)
+            if k == state['k']:
+                publish_loop(pub, state['cmd'], self.diag)   # the inverter re-sent it
                 return
             if done.is_set():
+                applied.set()                   # sample k_last + 1: k_last was applied
                 return
             now = state['seen'] = time.monotonic()
             if now - state['renewed'] > 1.0:
@@ -163,34 +168,49 @@ class StandstillDetectorNode(Node):
                 state['error'] = f'DC alignment: bad measurement k={msg.k}: {exc}'
                 done.set()
                 return
-            u_ab = aligner.step(meas.i_ab)
-            cmd = VoltageCommand(k=meas.k, u_ab=list(u_ab), enabled=True, source=name,
-                                 start_up=True)
+            cmd = VoltageCommand(k=meas.k, u_ab=list(aligner.step(meas.i_ab)), enabled=True,
+                                 source=name, start_up=True)
             cmd.header.stamp = conv.stamp(meas.t)
-            cmd.header.frame_id = self.settings.frame_id
+            cmd.header.frame_id = settings.frame_id
             state['k'], state['cmd'] = meas.k, cmd
-            pub.publish(cmd)
+            publish_loop(pub, cmd, self.diag)
             if aligner.done:
                 done.set()
 
         loop.create_subscription(Measurement, 'measurement', on_measurement, LOCKSTEP)
         executor = make_executor(self.context)
         executor.add_node(loop)
+        stop = threading.Event()
 
         def spin() -> None:
-            while not stop.is_set():
-                executor.spin_once(timeout_sec=0.05)
-        stop = threading.Event()
+            try:
+                while not stop.is_set():
+                    executor.spin_once(timeout_sec=0.05)
+            except Exception as exc:          # noqa: BLE001 - ends the alignment, named
+                state['error'] = f'DC alignment: {type(exc).__name__}: {exc}'
+                done.set()
         thread = threading.Thread(target=spin, daemon=True)
         thread.start()
+        timeout = settings.sample_timeout
         try:
+            # every reader of the commands (inverter, and the recorder) first, so the bag
+            # misses none of them
+            deadline = time.monotonic() + timeout
+            while pub.get_subscription_count() < 1 + settings.recorder:
+                if time.monotonic() > deadline:
+                    raise ConfigError(f'DC alignment: voltage_command has no reader within '
+                                      f'{timeout} s')
+                time.sleep(0.02)
             self._claim(True, lease)
+            state['seen'] = time.monotonic()
             while not done.wait(0.2):
-                if time.monotonic() - state['seen'] > self.settings.sample_timeout:
-                    raise ConfigError(f'DC alignment: no measurement within '
-                                      f'{self.settings.sample_timeout} s (is the loop running?)')
+                if time.monotonic() - state['seen'] > timeout:
+                    raise ConfigError(f'DC alignment: no measurement within {timeout} s '
+                                      f'(is the loop running?)')
             if state['error']:
                 raise ConfigError(state['error'])
+            # give the authority back only once the inverter has applied the last command
+            applied.wait(timeout)
         finally:
             done.set()
             self._release()

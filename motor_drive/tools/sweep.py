@@ -152,27 +152,30 @@ def sweep_startup(args) -> dict:
         x0 = float(rng.uniform(mp.x_min, mp.x_max))
         run = dataclasses.replace(cfg.run, x0=x0, seed=1000 + i)
         tr, su = _startup_run(dataclasses.replace(cfg, run=run), i, args)
-        detected += su['ok']
-        if not su['ok']:
-            fails.append({'x0_mm': 1e3 * x0, 'reason': su['reason']})
+        # accepted: detection (and homing: the drive is enabled when the scenario starts)
+        accepted = su['ok'] and tr is not None and tr.n > 0 and bool(tr['enabled'][0])
+        detected += accepted
+        if not accepted:
+            fails.append({'x0_mm': 1e3 * x0, 'reason': su['reason'] or 'homing failed'})
             continue
         s = summarise(tr, mp.pole_period)
         t_startup.append(su['duration_s'] + su['homing_s'])
         # the estimate the scenario starts from is in the right pole pair
         abs_right += abs(tr['x_hat'][0, 3] - tr['x_true'][0]) < mp.pole_period / 4
-        good = not s['lock_lost']
+        good = not s['lock_lost'] and bool(tr['enabled'][-1])
         ok += good
         # the targets are absolute: a pole-pair error moves the whole stroke (or stalls
         # it at an end stop) although the lock holds
         reached += good and s['final_position_error_mm'] <= 1.0
         if good:
-            # with homing the glider moves right after the detection
+            # with homing the glider moves right after the detection: the figure is then
+            # the detection's duration (6 MAM measurements of an assumed 1 ms each)
             moving = np.flatnonzero(np.abs(tr['v_true']) > 0.01)
             t_first.append(su['duration_s'] + (0.0 if homing else tr['t'][moving[0]] - tr['t'][0]
                                                if len(moving) else 0.0))
         else:
             fails.append({'x0_mm': 1e3 * x0, 'detected_mm': 1e3 * su['position_m'],
-                          'reason': 'lock lost'})
+                          'reason': 'lock lost' if s['lock_lost'] else 'output off'})
     print(file=sys.stderr)
     how = f'{args.method}{" + homing" if homing else ""}'
     res = {'method': args.method, 'homing': homing, 'runs': args.runs,
@@ -190,7 +193,7 @@ def sweep_startup(args) -> dict:
     print(f'start-up ({how}, {res["shape"]}, {args.runs} random positions): '
           f'{res["success_percent"]:.1f} % complete L-E2 without lost lock, '
           f'{res["targets_reached_percent"]:.1f} % reach the absolute targets (<= 1 mm); '
-          f'detection accepted {res["detected_percent"]:.1f} %; absolute position right '
+          f'start-up accepted {res["detected_percent"]:.1f} %; absolute position right '
           f'{res["absolute_position_right_percent"]:.1f} %; power-on to first motion '
           f'{first if first is None else round(first, 1)} ms, start-up ({how}) '
           f'{res["startup_duration_ms_median"]:.0f} ms (medians)')

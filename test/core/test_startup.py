@@ -139,8 +139,30 @@ def test_without_redetect_a_lost_lock_keeps_the_drive_off(upset):
 
 def test_redetection_waits_and_counts_its_attempts():
     from motor_drive.core.startup import Redetection, StartupConfig
-    r = Redetection(StartupConfig(redetect=True, redetect_attempts=2, redetect_delay=0.01),
+    r = Redetection(StartupConfig(method='mam', redetect=True, redetect_attempts=2,
+                                  redetect_delay=0.01),
                     T_s=1e-3)
     assert not r.due(0, lost=False)
     assert [k for k in range(1, 60) if r.due(k, lost=True)] == [11, 21]   # then none left
     assert r.attempts == 2 and not r.due(100, lost=True)
+
+
+def test_redetect_needs_a_detection_it_can_repeat():
+    from motor_drive.core.startup import StartupConfig
+    for method in ('known', 'dc_alignment'):
+        with pytest.raises(ConfigError, match='startup.redetect = true needs startup.method'):
+            StartupConfig(method=method, redetect=True)
+
+
+def test_clearing_a_fault_mid_homing_starts_the_homing_afresh(cfg):
+    plant, estimator, controller, reference = build_blocks(cfg)
+    for _ in range(50):
+        meas = plant.measure()
+        cmd = controller.step(meas, estimator.step(meas), reference)
+        plant.apply(cmd.u_ab, cmd.enabled)
+        plant.advance()
+    assert cmd.start_up and controller.homing.samples == 50
+    controller.trip('operator stop')
+    controller.clear()
+    assert controller.homing_active and controller.homing.samples == 0
+    assert len(controller.homings) == 2
