@@ -97,6 +97,7 @@ class InverterSimNode(Node):
         self._resent_at = 0.0
         self.resends = 0
         self._pending = None          # real-time mode: latest command for the current k
+        self._start_up = False        # the latest command was a start-up one
         self.loop_closed = False      # real-time mode free-runs once command 0 came back
         self._start_requested = False
         self._standstill_ok = False
@@ -290,11 +291,12 @@ class InverterSimNode(Node):
             u_ab, enabled = (0.0, 0.0), False
         elif fault and self.diag.level != ERROR:
             self.diag.set(WARN, f'output disabled by {msg.source}: {fault}')
-        self.start_up_samples += bool(msg.start_up)
+        self._start_up = bool(msg.start_up)
         if self.settings.mode == 'realtime':
-            self._pending = (u_ab, enabled)
+            self._pending = (u_ab, enabled)      # applied and counted at the next tick
             self.loop_closed = True
             return
+        self.start_up_samples += self._start_up
         self.plant.apply(u_ab, enabled)
         self.step()
 
@@ -311,6 +313,7 @@ class InverterSimNode(Node):
         else:
             self._missed_in_row = 0
             self.plant.apply(*self._pending)
+        self.start_up_samples += self._start_up      # a held start-up command stays one
         self._pending = None
         self.step()
 
