@@ -3,7 +3,7 @@
   ros__parameters:
     run:
       name: L-E2-startup
-      description: MAM detection at an unknown position, then multiple steps 30 <->
+      description: MAM detection at an unknown position, homing, then steps 30 <->
         80 mm
       duration: 0.6
       seed: 41
