@@ -68,7 +68,7 @@ class StartupConfig:
 
 @dataclasses.dataclass(frozen=True)
 class StartupResult:
-    """Outcome of the standstill detection (see msg StandstillResult in the next step)."""
+    """Outcome of the standstill detection (the graph carries it as msg StandstillResult)."""
 
     ok: bool
     reason: str
