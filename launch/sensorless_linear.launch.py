@@ -21,14 +21,15 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from motor_drive.nodes.graph import LAUNCH_NODES, uses_sim_time
+
 
 def generate_launch_description():
     share = get_package_share_directory('motor_drive')
     params = LaunchConfiguration('params_file')
     nodes = [Node(package='motor_drive', executable=name, name=name, output='screen',
-                  parameters=[params, {'use_sim_time': name != 'inverter_sim'}])
-             for name in ('inverter_sim', 'ekf_estimator', 'position_controller',
-                          'standstill_detector')]
+                  parameters=[params, {'use_sim_time': uses_sim_time(name)}])
+             for name in LAUNCH_NODES]
     return LaunchDescription([
         SetEnvironmentVariable('ROS_AUTOMATIC_DISCOVERY_RANGE',
                                os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')),

@@ -45,3 +45,12 @@ if [ "$(cat "$venv/.pkg.stamp" 2>/dev/null)" != "$pkg_stamp" ]; then
   "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
   echo "$pkg_stamp" > "$venv/.pkg.stamp"
 fi
+
+# ROS layout in the venv, as colcon installs it: the executables in lib/motor_drive/ (what
+# `ros2 run` starts; setup.cfg puts them there), the ament index marker and share/motor_drive
+# (launch, config) so that `ros2 run` / `ros2 launch` find the package with
+# AMENT_PREFIX_PATH=.venv; and every executable also on .venv/bin/ for the README commands.
+mkdir -p "$venv/share/ament_index/resource_index/packages" "$venv/share/motor_drive"
+touch "$venv/share/ament_index/resource_index/packages/motor_drive"
+for item in package.xml config launch; do ln -sfn "$root/$item" "$venv/share/motor_drive/$item"; done
+for exe in "$venv/lib/motor_drive/"*; do ln -sf "$exe" "$venv/bin/$(basename "$exe")"; done

@@ -123,13 +123,29 @@
       step_time: 1.5
       ramp_time: 0.2
       current_bandwidth: 3000.0
-    node:
-      recorder: false
-      require_standstill: true
-      detect_on_start: true
 /**/inverter_sim:
   ros__parameters:
+    use_sim_time: false
     node:
       mode: lockstep
       realtime_rate: 1000.0
       autostart: true
+      recorder: false
+      require_standstill: true
+/**/ekf_estimator:
+  ros__parameters:
+    use_sim_time: true
+    node:
+      recorder: false
+      require_standstill: true
+/**/position_controller:
+  ros__parameters:
+    use_sim_time: true
+    node:
+      recorder: false
+/**/standstill_detector:
+  ros__parameters:
+    use_sim_time: true
+    node:
+      recorder: false
+      detect_on_start: true

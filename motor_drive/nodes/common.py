@@ -1,11 +1,15 @@
 """Node plumbing shared by the suite: spin loop, diagnostics, sample-index checks."""
 
+import difflib
+import math
 import os
+import signal
 import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation
@@ -16,7 +20,8 @@ from motor_drive.core.errors import ConfigError
 
 from motor_drive.nodes.qos import STATUS
 
-__all__ = ['Diagnostics', 'run', 'check_environment', 'make_executor', 'publish_loop']
+__all__ = ['Diagnostics', 'run', 'check_environment', 'make_executor', 'publish_loop',
+           'refuse_unknown_parameters', 'unknown_parameters']
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -27,33 +32,63 @@ def check_environment() -> None:
 
 
 class Diagnostics:
-    """One DiagnosticStatus per node on /diagnostics, published on change or every N samples."""
+    """
+    One DiagnosticStatus per node on /diagnostics (and the log), rate-limited.
 
-    def __init__(self, node, every: int) -> None:
+    A change of status is published at once, unless a status of the same or a higher level
+    went out less than ``min_interval`` ago; then the newest one goes out at the end of that
+    interval (a flapping fault cannot flood /diagnostics or the log). ``tick`` also
+    publishes every ``every`` samples.
+    """
+
+    def __init__(self, node, every: int, min_interval: float = 0.5) -> None:
         self.node = node
         self.every = max(int(every), 1)
+        self.min_interval = min_interval
         self.pub = node.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self.level = OK
         self.message = 'starting'
         self.values: dict = {}
         self._count = 0
+        self._sent_at = -math.inf      # wall time of the last publish ...
+        self._window_level = OK        # ... and the highest level sent since
+        self._pending = False
+        self.suppressed = 0
         self.failed_publishes = 0
+        node.create_timer(min_interval, self._flush,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def set(self, level: bytes, message: str, **values) -> None:
-        """Set the status; a change of level or message is published at once."""
-        changed = level != self.level or message != self.message
-        self.level, self.message = level, message
+        """Set the status; a change is published at once or, if flapping, rate-limited."""
         self.values.update(values)
-        if changed:
-            self.publish()
-            # rclpy ties a severity to each call site: one call per level
-            log = self.node.get_logger()
-            if level == ERROR:
-                log.error(message)
-            elif level == WARN:
-                log.warning(message)
-            else:
-                log.info(message)
+        if level == self.level and message == self.message:
+            return
+        self.level, self.message = level, message
+        if time.monotonic() - self._sent_at < self.min_interval and level <= self._window_level:
+            self._pending = True
+            self.suppressed += 1
+            return
+        self._emit()
+
+    def _flush(self) -> None:
+        if self._pending and time.monotonic() - self._sent_at >= self.min_interval:
+            self._emit()
+
+    def _emit(self) -> None:
+        now = time.monotonic()
+        if now - self._sent_at >= self.min_interval:
+            self._window_level = self.level
+        self._window_level = max(self._window_level, self.level)
+        self._pending = False
+        self.publish()
+        log = self.node.get_logger()
+        # rclpy ties a severity to each call site: one call per level
+        if self.level == ERROR:
+            log.error(self.message)
+        elif self.level == WARN:
+            log.warning(self.message)
+        else:
+            log.info(self.message)
 
     def tick(self, values=None) -> None:
         """
@@ -69,6 +104,7 @@ class Diagnostics:
             self.publish()
 
     def publish(self) -> None:
+        self._sent_at = time.monotonic()
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()
         st = DiagnosticStatus(level=self.level, name=self.node.get_fully_qualified_name(),
@@ -114,23 +150,49 @@ def make_executor(context=None):
         return SingleThreadedExecutor(context=context)
 
 
+def unknown_parameters(node) -> list:
+    """Names given to ``node`` (params file, ``-p``) that it does not declare."""
+    # rclpy keeps the overrides for this node (its own and the /** sections) here; Jazzy
+    # and Kilted alike. A typo would otherwise be dropped without a word.
+    overrides = getattr(node, '_parameter_overrides', {})
+    return sorted(name for name in overrides if not node.has_parameter(name))
+
+
+def refuse_unknown_parameters(node) -> None:
+    """Raise ConfigError naming the node and every parameter it was given but lacks."""
+    unknown = unknown_parameters(node)
+    if not unknown:
+        return
+    known = list(node._parameters)
+    hints = []
+    for name in unknown:
+        close = difflib.get_close_matches(name, known, n=1)
+        hints.append(f'{name}' + (f' (did you mean {close[0]}?)' if close else ''))
+    raise ConfigError(f'node {node.get_name()}: unknown parameter'
+                      f'{"s" if len(unknown) > 1 else ""} {", ".join(hints)}')
+
+
 def run(node_classes, args=None, executor_factory=make_executor) -> None:
     """
     Run one node, or several in one process, until shutdown (a spin_once loop:
     ROS_SETUP.md 'Known traps').
 
-    A configuration error ends the process with exit code 2 and a message naming the
-    parameter, before anything is published.
+    A configuration error (an invalid value, or a parameter the node does not know) ends
+    the process with exit code 2 and a message naming the parameter and the node, before
+    anything is published. SIGINT is re-armed first: a node started as a background job of
+    a non-interactive shell inherits it ignored, and Ctrl-C must still stop it.
     """
     if not isinstance(node_classes, (list, tuple)):
         node_classes = (node_classes,)
     check_environment()
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     rclpy.init(args=args)
     nodes = []
     try:
         for cls in node_classes:
             try:
                 nodes.append(cls())
+                refuse_unknown_parameters(nodes[-1])
             except (ConfigError, ParameterException) as exc:
                 print(f'{cls.__name__}: invalid configuration: {exc}', file=sys.stderr)
                 raise SystemExit(2)

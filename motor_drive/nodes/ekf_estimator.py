@@ -125,6 +125,18 @@ class EkfEstimatorNode(Node):
             self.fault = f'standstill detection failed: {msg.reason}'
             self.diag.set(ERROR, self.fault)
 
+    def ready(self) -> bool:
+        """Before the first estimate: initialised and the readers matched (else say why)."""
+        if not self.initialised:
+            why = 'waiting for standstill_result before the first estimate'
+        elif self.pub_state.get_subscription_count() < 1 + self.settings.recorder:
+            why = 'waiting for the readers of estimator_state'
+        else:
+            return True
+        if self.diag.level != ERROR:
+            self.diag.set(WARN, why)
+        return False
+
     def _sequence_fault(self, k: int) -> str:
         if self.last_k is None or k == self.last_k + 1:
             return ''
@@ -143,9 +155,8 @@ class EkfEstimatorNode(Node):
             self.publish_lost(int(msg.k))
             self.last_k = int(msg.k)
             return
-        if self.last_k is None and (not self.initialised or self.pub_state.get_subscription_count()
-                                    < 1 + self.settings.recorder):
-            return        # not initialised or readers not matched: the inverter re-sends
+        if self.last_k is None and not self.ready():
+            return        # the inverter re-sends the sample until this node answers
         if self.held is not None:
             return                    # re-sent sample k while its re-detection runs
         if meas.k == self.last_k and self.last_msg is not None:
@@ -159,6 +170,8 @@ class EkfEstimatorNode(Node):
         if seq and not self.fault:
             self.fault = seq
             self.diag.set(ERROR, f'measurement stream: {seq}')
+        if self.last_k is None and self.diag.level == WARN:
+            self.diag.set(OK, f'estimating from sample {meas.k}')
         self.last_k = meas.k
         est = self.estimator.update(meas)
         lock_lost = est.status != STATUS_TRACKING     # the monitor's verdict (not the stream's)

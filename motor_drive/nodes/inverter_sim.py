@@ -8,9 +8,13 @@ samples per wall second, apply commands that arrived, count missed deadlines.
 Command authority (DESIGN.md §5) is explicit: ``~/command_authority`` (CommandAuthority.srv)
 hands it from the default owner (the position controller) to a claimant such as the
 standstill detector and back; ``command_authority`` (latched std_msgs/String) says who
-holds it. Commands of any other source are overridden (output off, the sample advances),
-the MAM front end serves only the holder, and an expired lease falls back to the default
-owner with the output off.
+holds it. Only the holder's commands are applied, checked by the node that published them
+(its DDS publisher gid, looked up in the graph), not by the name they carry; others are
+ignored and reported once, and never step the plant. The MAM front end serves only the
+holder, and an expired lease falls back to the default owner with the output off.
+
+No wall-clock timeout changes a lock-step trajectory: a slow answer is reported, and the
+output is cut only when the holder has left the graph (a dead process, found by DDS).
 """
 
 import dataclasses
@@ -21,6 +25,7 @@ from motor_drive_msgs.msg import Measurement, PlantTruth, StandstillResult, Volt
 from motor_drive_msgs.srv import CommandAuthority, MamMeasure
 import numpy as np
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
@@ -61,7 +66,8 @@ class InverterSimSettings:
     min_subscribers: int = dataclasses.field(default=2, metadata=spec(
         '', ge=0, le=100, doc='measurement subscribers to wait for before sample 0'))
     command_timeout: float = dataclasses.field(default=2.0, metadata=spec(
-        's', gt=0.0, le=3600.0, doc='wall time without a command before the output is cut'))
+        's', gt=0.0, le=3600.0, doc='wall time without a command before it is reported; '
+        'lock-step cuts the output only if the holder left the graph, real-time cuts it'))
     diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
         'samples', ge=1, le=10 ** 9))
     clock_every: int = dataclasses.field(default=10, metadata=spec(
@@ -104,13 +110,16 @@ class InverterSimNode(Node):
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.owner = self.settings.default_source
         self._lease_until = math.inf
-        self.overridden_commands = 0
+        self.foreign_commands = 0
+        self._reported_foreign = set()      # (node, source) pairs already reported
+        self._senders = {}               # voltage_command publisher gid -> node name
         self.pub_authority = self.create_publisher(String, 'command_authority', AUTHORITY_QOS)
         self.pub_authority.publish(String(data=self.owner))
         self.create_service(CommandAuthority, '~/command_authority', self.on_authority)
         self.pub_meas = self.create_publisher(Measurement, 'measurement', LOCKSTEP)
         self.pub_truth = self.create_publisher(PlantTruth, 'plant_truth', LOCKSTEP)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', STATUS)
+        # with the message info: a command is checked against the node that sent it
         self.create_subscription(VoltageCommand, 'voltage_command', self.on_command, LOCKSTEP)
         self.create_service(Trigger, '~/start', self.on_start)
         if self.settings.require_standstill:
@@ -254,10 +263,36 @@ class InverterSimNode(Node):
             self.resends += 1
             publish_loop(self.pub_meas, self._last_msgs[0], self.diag)
             publish_loop(self.pub_truth, self._last_msgs[1], self.diag)
-        if now - self._waiting_since > s.command_timeout and self.plant.enabled:
+        waited = now - self._waiting_since
+        if waited <= s.command_timeout or not self.plant.enabled:
+            return
+        gone = not self.holder_publishes()
+        if s.mode == 'realtime' or gone:
             self.plant.apply((0.0, 0.0), False)
-            self.diag.set(ERROR, f'no voltage_command for sample {self.plant.k} within '
-                          f'{s.command_timeout} s: output disabled')
+            why = (f'{self.owner} publishes no voltage_command any more' if gone else
+                   f'no voltage_command for sample {self.plant.k} within {s.command_timeout} s')
+            self.diag.set(ERROR, f'{why}: output disabled')
+        else:
+            # lock-step: simulated time stands still while the holder is slow (a loaded
+            # machine, a paused process); a wall-clock cut would change the trajectory
+            self.diag.set(WARN, f'waiting {waited:.0f} s for voltage_command k={self.plant.k} '
+                          f'from {self.owner}')
+
+    def holder_publishes(self) -> bool:
+        """True while the node holding the command authority publishes voltage_command."""
+        ns = self.get_namespace()
+        return any(i.node_name == self.owner and i.node_namespace == ns
+                   for i in self.get_publishers_info_by_topic('voltage_command'))
+
+    def sender(self, info) -> str:
+        """The name of the node that published a command (from its DDS publisher gid)."""
+        gid = bytes(info['publisher_gid']['data'])
+        if gid not in self._senders:         # a new publisher: look the graph up again
+            ns = self.get_namespace()
+            self._senders = {bytes(i.endpoint_gid): i.node_name
+                                for i in self.get_publishers_info_by_topic('voltage_command')
+                                if i.node_namespace == ns}
+        return self._senders.get(gid, '')
 
     # --- the loop ---------------------------------------------------------------------
     def publish_sample(self) -> None:
@@ -276,20 +311,20 @@ class InverterSimNode(Node):
             clock.clock = conv.stamp(meas.t)
             self.pub_clock.publish(clock)
 
-    def on_command(self, msg: VoltageCommand) -> None:
-        k, u_ab, enabled, fault = conv.command_from_msg(msg)
+    def on_command(self, msg: VoltageCommand, info) -> None:
         if not self.running:
             return
+        sender = self.sender(info)
+        if sender != self.owner or msg.source != self.owner:
+            self.refuse(msg, sender)
+            return
+        k, u_ab, enabled, fault = conv.command_from_msg(msg)
         if k != self.plant.k:
             self.stale_commands += 1
             self.diag.set(WARN, f'stale voltage_command k={k} at sample {self.plant.k}',
                           stale_commands=self.stale_commands)
             return
-        if msg.source != self.owner:
-            # not the holder of the command authority: overridden, the sample advances
-            self.overridden_commands += 1
-            u_ab, enabled = (0.0, 0.0), False
-        elif fault and self.diag.level != ERROR:
+        if fault and self.diag.level != ERROR:
             self.diag.set(WARN, f'output disabled by {msg.source}: {fault}')
         self._start_up = bool(msg.start_up)
         if self.settings.mode == 'realtime':
@@ -299,6 +334,22 @@ class InverterSimNode(Node):
         self.start_up_samples += self._start_up
         self.plant.apply(u_ab, enabled)
         self.step()
+
+    def refuse(self, msg: VoltageCommand, sender: str) -> None:
+        """
+        A command from a node that does not hold the command authority: ignored, never
+        steps the plant, reported once per sender. A node not yet in this node's graph
+        cache is ignored too; its re-sent answer is checked again.
+        """
+        if not sender:
+            return
+        self.foreign_commands += 1
+        key = (sender, msg.source)
+        if key not in self._reported_foreign:
+            self._reported_foreign.add(key)
+            self.diag.set(WARN, f'voltage_command from node {sender} (source '
+                          f'{msg.source!r}) ignored: {self.owner} holds the command authority',
+                          foreign_commands=self.foreign_commands)
 
     def realtime_tick(self) -> None:
         if not (self.running and self.loop_closed):
@@ -321,7 +372,7 @@ class InverterSimNode(Node):
         self.plant.advance()
         self.diag.tick(lambda: {'k': self.plant.k, 'missed_deadlines': self.missed_deadlines,
                                 'resends': self.resends, 'command_authority': self.owner,
-                                'overridden_commands': self.overridden_commands,
+                                'foreign_commands': self.foreign_commands,
                                 'voltage_limited': self.plant.voltage_limited})
         if self.plant.k >= self.n_samples + self.start_up_samples:
             self.running = False
@@ -334,7 +385,9 @@ class InverterSimNode(Node):
 
 
 def main(args=None) -> None:
-    run(InverterSimNode, args)
+    # the single-threaded executor: rclpy 9.1's events executor cannot hand a subscription
+    # its message info, which the command check needs (the publisher's gid)
+    run(InverterSimNode, args, SingleThreadedExecutor)
 
 
 if __name__ == '__main__':

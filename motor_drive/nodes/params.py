@@ -37,19 +37,20 @@ def _descriptor(name: str, hint, meta: dict, read_only: bool) -> ParameterDescri
     return d
 
 
-def declare_config(node, cls, default, writable: tuple = (), prefix: str = ''):
+def declare_config(node, cls, default, writable: tuple = (), prefix: str = '',
+                   read_only: tuple = ()):
     """
     Declare every leaf of dataclass ``cls`` as a parameter (default from ``default``).
 
     Parameters whose name starts with one of ``writable`` may change at run time (the
-    node re-reads them); all others are read-only. Returns the validated config built from
+    node re-reads them), except those named in ``read_only``; all others are read-only. Returns the validated config built from
     the parameter values (YAML overrides). Raises ConfigError naming the parameter when
     the values are invalid; a run-time change is validated the same way and refused with
     the ConfigError text.
     """
     defaults = flatten(to_dict(default))
     for name, (hint, meta) in field_specs(cls).items():
-        ro = not name.startswith(tuple(writable)) if writable else True
+        ro = not name.startswith(tuple(writable)) or name in read_only
         node.declare_parameter(prefix + name, defaults[name],
                                _descriptor(prefix + name, hint, meta, ro))
     cfg = read_config(node, cls, default, prefix)

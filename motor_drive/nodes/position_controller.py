@@ -36,7 +36,8 @@ class PositionControllerSettings:
     """Node settings of position_controller (parameters ``node.*``)."""
 
     estimate_timeout: float = dataclasses.field(default=2.0, metadata=spec(
-        's', gt=0.0, le=3600.0, doc='wall time to wait for estimator_state k'))
+        's', gt=0.0, le=3600.0, doc='wall time after which a missing estimator_state is '
+        'reported; the drive trips only once no node publishes estimator_state any more'))
     diagnostics_every: int = dataclasses.field(default=1250, metadata=spec(
         'samples', ge=1, le=10 ** 9))
     frame_id: str = 'motor'
@@ -52,9 +53,11 @@ class PositionControllerNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('position_controller', **kwargs)
-        # gains, limits and the reference profile may be re-tuned at run time
+        # gains, limits and the reference profile may be re-tuned at run time; the
+        # feedback source may not: the estimator-status trip depends on it
         self.cfg = declare_config(self, DriveConfig, DriveConfig(),
-                                  writable=('controller.', 'reference.'))
+                                  writable=('controller.', 'reference.'),
+                                  read_only=('controller.feedback',))
         self.settings = declare_config(self, PositionControllerSettings,
                                        PositionControllerSettings(), prefix='node.')
         cfg = self.cfg
@@ -65,6 +68,7 @@ class PositionControllerNode(Node):
         self.meas = {}          # k -> (measurement, wall time received)
         self.est = {}           # k -> estimate
         self.last_k = -1
+        self.estimator_seen = False     # an estimator_state publisher was in the graph
         self.last_msgs = None         # answer to a re-sent measurement
         self.shifting = None          # command held until ~/shift answers (end of homing)
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
@@ -163,6 +167,8 @@ class PositionControllerNode(Node):
             cmd = self.controller.step(meas, est, self.reference_at)
         if cmd.fault and self.diag.level != ERROR:
             self.diag.set(ERROR, f'output disabled: {cmd.fault}')
+        elif self.diag.message.startswith('waiting'):
+            self.diag.set(OK, f'estimator_state k={k} arrived')
         if cmd.home_shift is not None:
             self.shift_estimate(cmd, meas.t)
         else:
@@ -211,12 +217,27 @@ class PositionControllerNode(Node):
         self.publish(self.controller.disabled(k), k * self.cfg.inverter.T_s)
 
     def watchdog(self) -> None:
-        now = time.monotonic()
-        for k, (_meas, t_rx) in sorted(self.meas.items()):
-            if now - t_rx > self.settings.estimate_timeout:
-                self.controller.trip(f'no estimator_state for sample {k} within '
-                                     f'{self.settings.estimate_timeout} s')
-                self.try_step(k, timed_out=True)        # answer it without the estimate
+        """
+        Report a late estimate; trip only if the estimator has left the graph.
+
+        Lock-step time stands still while the estimator is slow (a loaded machine, a paused
+        process), so waiting is safe and keeps the trajectory; a dead estimator is found
+        by DDS (its publisher disappears) and ends the wait with a named fault.
+        """
+        if self.sensored or not self.meas:
+            return
+        k, (_meas, t_rx) = min(self.meas.items())
+        waited = time.monotonic() - t_rx
+        publishers = self.count_publishers('estimator_state')
+        self.estimator_seen = self.estimator_seen or publishers > 0
+        if waited <= self.settings.estimate_timeout:
+            return
+        if self.estimator_seen and publishers == 0:
+            self.controller.trip(f'no estimator_state for sample {k}: no node publishes '
+                                 f'estimator_state any more (ekf_estimator gone)')
+            self.try_step(k, timed_out=True)        # answer it without the estimate
+        else:
+            self.diag.set(WARN, f'waiting {waited:.0f} s for estimator_state k={k}')
 
 
 def main(args=None) -> None:

@@ -23,6 +23,7 @@ from motor_drive_msgs.msg import Measurement, StandstillResult, VoltageCommand
 from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
@@ -46,8 +47,12 @@ __all__ = ['StandstillDetectorNode', 'main']
 class StandstillDetectorSettings:
     """Node settings of standstill_detector (parameters ``node.*``)."""
 
-    measurement_timeout: float = dataclasses.field(default=2.0, metadata=spec(
-        's', gt=0.0, le=600.0, doc='wall time to wait for one front-end measurement'))
+    measurement_timeout: float = dataclasses.field(default=10.0, metadata=spec(
+        's', gt=0.0, le=600.0, doc='wall time to wait for the answer of one front-end '
+        'measurement'))
+    discovery_timeout: float = dataclasses.field(default=30.0, metadata=spec(
+        's', gt=0.0, le=3600.0, doc='wall time to wait for an inverter service to appear '
+        '(discovery here can take seconds)'))
     sample_timeout: float = dataclasses.field(default=10.0, metadata=spec(
         's', gt=0.0, le=3600.0, doc='DC alignment: wall time without a measurement before '
         'it fails'))
@@ -81,15 +86,17 @@ class StandstillDetectorNode(Node):
         self.diag = Diagnostics(self, 1)
         self._busy = threading.Lock()
         if self.settings.detect_on_start:
-            self._auto = self.create_timer(0.2, self.detect_once, callback_group=group)
+            # steady clock: with use_sim_time the node clock waits for /clock, which the
+            # inverter publishes only once the loop runs, after this detection
+            self._auto = self.create_timer(0.2, self.detect_once, callback_group=group,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diag.set(OK, f'ready: table {self.cfg.startup.table} '
                       f'({len(self.table.positions)} positions)')
 
     def _call(self, client, request, what: str):
         """Call a service of the inverter; raise ConfigError naming what went wrong."""
+        self._wait_for_service(client)
         timeout = self.settings.measurement_timeout
-        if not client.wait_for_service(timeout_sec=timeout):
-            raise ConfigError(f'{client.srv_name.lstrip("/")} not available within {timeout} s')
         done = threading.Event()
         future = client.call_async(request)
         future.add_done_callback(lambda _f: done.set())
@@ -101,6 +108,15 @@ class StandstillDetectorNode(Node):
             raise ConfigError(f'{what} refused: {resp.message}')
         return resp
 
+    def _wait_for_service(self, client) -> None:
+        """Wait (with progress in the log) for a service; raise ConfigError after the timeout."""
+        name, timeout = client.srv_name.lstrip('/'), self.settings.discovery_timeout
+        deadline = time.monotonic() + timeout
+        while not client.wait_for_service(timeout_sec=min(5.0, timeout)):
+            if time.monotonic() >= deadline:
+                raise ConfigError(f'{name} not available within {timeout} s')
+            self.get_logger().info(f'waiting for {name} ...')
+
     def _measure(self, phase: str, sign: int) -> float:
         """One front-end measurement (Persson §5.4.1)."""
         req = MamMeasure.Request(source=self.get_name(), phase=phase, sign=sign,
@@ -108,19 +124,21 @@ class StandstillDetectorNode(Node):
                                  i_hat=self.cfg.startup.i_hat)
         return self._call(self.front_end, req, f'MAM front end ({phase}, {sign:+d})').amplitude
 
-    def _claim(self, claim: bool, lease: float = None, wait: bool = True) -> None:
+    def _claim(self, claim: bool, lease: float = None, wait: bool = True,
+               source: str = '') -> None:
         """Claim (or release) the inverter's command authority for the detection."""
         if lease is None:
             lease = self.settings.measurement_timeout * (len(SEQUENCE) + 1)
-        req = CommandAuthority.Request(source=self.get_name(), claim=claim, lease=lease)
+        req = CommandAuthority.Request(source=source or self.get_name(), claim=claim,
+                                       lease=lease)
         if not wait:                  # a renewal while the loop runs
             self.authority.call_async(req)
             return
         self._call(self.authority, req, 'command authority ' + ('claim' if claim else 'release'))
 
-    def _release(self) -> None:
+    def _release(self, source: str = '') -> None:
         try:
-            self._claim(False)
+            self._claim(False, source=source)
         except ConfigError as exc:          # the lease still ends it
             self.diag.set(ERROR, f'could not give the command authority back: {exc}')
 
@@ -140,12 +158,12 @@ class StandstillDetectorNode(Node):
                  'error': ''}
         done = threading.Event()        # the last alignment command is out ...
         applied = threading.Event()     # ... and the inverter has applied it
-        name = self.get_name()
         lease = 3.0 * settings.sample_timeout
         # the per-sample path gets its own node and events executor: the multi-threaded
-        # executor that serves ~/detect answers a lock-step loop at ~15 samples/s
-        loop = rclpy.create_node(f'{name}_dc_alignment', context=self.context,
-                                 namespace=self.get_namespace())
+        # executor that serves ~/detect answers a lock-step loop at ~15 samples/s. That
+        # node holds the command authority: the inverter checks the publishing node.
+        name = f'{self.get_name()}_dc_alignment'
+        loop = rclpy.create_node(name, context=self.context, namespace=self.get_namespace())
         pub = loop.create_publisher(VoltageCommand, 'voltage_command', LOCKSTEP)
 
         def on_measurement(msg) -> None:
@@ -161,7 +179,7 @@ class StandstillDetectorNode(Node):
             now = state['seen'] = time.monotonic()
             if now - state['renewed'] > 1.0:
                 state['renewed'] = now
-                self._claim(True, lease, wait=False)
+                self._claim(True, lease, wait=False, source=name)
             try:
                 meas = conv.measurement_from_msg(msg)
             except conv.MessageError as exc:
@@ -201,7 +219,7 @@ class StandstillDetectorNode(Node):
                     raise ConfigError(f'DC alignment: voltage_command has no reader within '
                                       f'{timeout} s')
                 time.sleep(0.02)
-            self._claim(True, lease)
+            self._claim(True, lease, source=name)
             state['seen'] = time.monotonic()
             while not done.wait(0.2):
                 if time.monotonic() - state['seen'] > timeout:
@@ -213,7 +231,7 @@ class StandstillDetectorNode(Node):
             applied.wait(timeout)
         finally:
             done.set()
-            self._release()
+            self._release(name)
             stop.set()
             thread.join()
             executor.shutdown()

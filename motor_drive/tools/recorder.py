@@ -85,7 +85,10 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     Returns {'completed', 'reason', 'samples_per_s', 'messages'}. The bag is closed in
     every case (end of run, dead node, timeout, Ctrl-C), so what was recorded stays readable.
     """
+    # SIGTERM and SIGINT end the recording cleanly; SIGINT is re-armed because a private
+    # rclpy context installs no handler and it may have been inherited ignored
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node('motor_drive_recorder', context=context)
@@ -180,6 +183,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
         if progress:
             print(file=sys.stderr)
     return {'completed': completed, 'reason': reason, 'samples_per_s': rate,

@@ -16,29 +16,19 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import yaml
 
 from motor_drive.core.config import to_dict
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import DriveConfig, load_scenario
+from motor_drive.nodes.graph import uses_sim_time
+from motor_drive.tools.processes import ros_environment, start_node, stop
 from motor_drive.tools.scenarios import resolve_scenario
 
-__all__ = ['NODES', 'run_suite', 'main', 'ros_environment']
+__all__ = ['NODES', 'run_suite', 'main', 'ros_environment', 'write_params']
 
 NODES = ('inverter_sim', 'ekf_estimator', 'position_controller')
-
-
-def ros_environment(domain_id=None) -> dict:
-    """Return the environment for a node process: loopback discovery, own domain id."""
-    env = dict(os.environ)
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    if domain_id is not None:
-        env['ROS_DOMAIN_ID'] = str(domain_id)
-    elif 'ROS_DOMAIN_ID' not in env:
-        env['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
-    return env
 
 
 def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
@@ -58,15 +48,21 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
         raise ConfigError('startup.method = dc_alignment is orchestrated by '
                           'motor_drive_suite; the launch params support known and mam')
     launch_startup = autostart and method == 'mam'
-    node = {'recorder': not autostart, 'require_standstill': launch_startup,
-            'detect_on_start': launch_startup}
-    data = {
-        '/**': {'ros__parameters': {**to_dict(cfg), 'node': node}},
-        '/**/inverter_sim': {'ros__parameters': {'node': {
-            'mode': mode, 'realtime_rate': realtime_rate, 'autostart': autostart}}},
+    recorder = not autostart
+    # node settings per node: every node refuses parameters it does not know
+    node = {
+        'inverter_sim': {'mode': mode, 'realtime_rate': realtime_rate, 'autostart': autostart,
+                         'recorder': recorder, 'require_standstill': launch_startup},
+        'ekf_estimator': {'recorder': recorder,
+                          'require_standstill': launch_startup or method == 'dc_alignment'},
+        'position_controller': {'recorder': recorder},
+        'standstill_detector': {'recorder': recorder, 'detect_on_start': launch_startup},
     }
-    if method == 'dc_alignment':
-        data['/**/ekf_estimator'] = {'ros__parameters': {'node': {'require_standstill': True}}}
+    # use_sim_time as the launch file sets it, so ros2 run with this file starts the same
+    data = {'/**': {'ros__parameters': to_dict(cfg)},
+            **{f'/**/{name}': {'ros__parameters': {'use_sim_time': uses_sim_time(name),
+                                                   'node': settings}}
+               for name, settings in node.items()}}
     path.write_text(f'# Generated from scenario {cfg.run.name} by motor_drive_suite '
                     f'--write-params.\n' + yaml.safe_dump(data, sort_keys=False))
 
@@ -108,7 +104,8 @@ def detect_startup(node, wait, method: str) -> tuple:
             info.update(_result_info(f.result().result), pending=False)
             info['failed'] = '' if info['ok'] else f'DC alignment failed: {info["reason"]}'
         future.add_done_callback(on_result)
-        if not wait(lambda: owner.get('name') == 'standstill_detector' or future.done(), 30.0):
+        if not wait(lambda: owner.get('name', '').startswith('standstill_detector')
+                    or future.done(), 30.0):
             return False, 'standstill_detector did not take the command authority', info
         return (True, '', info) if not future.done() or info['ok'] else (
             False, info['failed'], info)
@@ -125,7 +122,7 @@ def detect_startup(node, wait, method: str) -> tuple:
 
 
 class Processes:
-    """The node processes of a run, each in its own session (ROS_SETUP.md signals)."""
+    """The node processes of a run (motor_drive.tools.processes: own session, die with us)."""
 
     def __init__(self, out: pathlib.Path, params: pathlib.Path, env: dict,
                  composed: bool = False, detector: bool = False) -> None:
@@ -135,10 +132,9 @@ class Processes:
         for name in names + (('standstill_detector',) if detector else ()):
             log = open(out / f'{name}.log', 'w')
             self.logs.append(log)
-            self.procs[name] = subprocess.Popen(
-                [sys.executable, '-m', f'motor_drive.nodes.{name}', '--ros-args',
-                 '--params-file', str(params)],
-                stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+            self.procs[name] = start_node(f'motor_drive.nodes.{name}',
+                                          ('--params-file', str(params)), env,
+                                          stdout=log, stderr=subprocess.STDOUT)
 
     def dead(self):
         """Return (name, returncode) of a node that exited, or None."""
@@ -147,20 +143,8 @@ class Processes:
                 return name, p.returncode
         return None
 
-    def stop(self, grace: float = 3.0) -> None:
-        """SIGINT every node, then SIGTERM, then SIGKILL after ``grace`` seconds each."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            alive = [p for p in self.procs.values() if p.poll() is None]
-            if not alive:
-                break
-            for p in alive:
-                try:
-                    os.killpg(p.pid, sig)
-                except ProcessLookupError:
-                    pass
-            deadline = time.monotonic() + grace
-            while time.monotonic() < deadline and any(p.poll() is None for p in alive):
-                time.sleep(0.05)
+    def stop(self) -> None:
+        stop(self.procs.values())
         for log in self.logs:
             log.close()
 
@@ -215,6 +199,9 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
 
 
 def main(argv=None) -> int:
+    # a background job of a non-interactive shell inherits SIGINT ignored: re-arm it, so
+    # Ctrl-C (or kill -INT) stops the run and closes the bag
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenario', nargs='?', default='l_e2_startup',
                     help='scenario name in config/scenarios/ or a YAML path '

@@ -1,44 +1,37 @@
 """Helpers for graph tests: node processes on a private domain and a probe node."""
 
 import os
-import signal
 import subprocess
-import sys
 import time
 
 import rclpy
 
-from motor_drive.tools.suite import ros_environment
+from motor_drive.tools import processes
+from motor_drive.tools.processes import ros_environment
 
 
 def start_node(name: str, domain_id: int, *ros_args: str) -> subprocess.Popen:
     """Start node ``name`` as its own process (entry point module) with --ros-args."""
-    return subprocess.Popen(
-        [sys.executable, '-m', f'motor_drive.nodes.{name}', '--ros-args', *ros_args],
-        env=ros_environment(domain_id), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        start_new_session=True, text=True)
+    return processes.start_node(f'motor_drive.nodes.{name}', ros_args,
+                                ros_environment(domain_id), stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
 
 
 def stop(*procs) -> None:
+    """Stop the node processes (SIGINT, SIGTERM, SIGKILL) and collect their output."""
+    processes.stop(procs)
     for p in procs:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGINT)
-    for p in procs:
-        try:
-            p.communicate(timeout=5)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.communicate()
+        p.communicate()
 
 
 class Probe:
     """An rclpy node in the test process on the test's domain; records what it receives."""
 
-    def __init__(self, domain_id: int) -> None:
+    def __init__(self, domain_id: int, name: str = 'test_probe') -> None:
         os.environ['ROS_DOMAIN_ID'] = str(domain_id)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node('test_probe', context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.received = {}

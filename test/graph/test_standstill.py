@@ -61,7 +61,9 @@ def test_dc_alignment_through_the_graph_equals_in_process(tmp_path, domain_id):
     graph = read_trace(tmp_path / 'bag')
     assert graph.start_up_samples == local.start_up_samples == round(0.2 / cfg.inverter.T_s)
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
-    assert _owners(tmp_path / 'bag') == ['position_controller', 'standstill_detector',
+    # the detector's loop node holds the authority: the inverter checks the publishing node
+    assert _owners(tmp_path / 'bag') == ['position_controller',
+                                         'standstill_detector_dc_alignment',
                                          'position_controller']
 
 
@@ -85,11 +87,12 @@ def _detect(probe, front_end=True):
 
 
 @contextlib.contextmanager
-def front_end_and_detector(domain_id, inverter_args=(), detector_args=()):
+def front_end_and_detector(domain_id, inverter_args=(), detector_args=(),
+                           probe_name='test_probe'):
     """inverter_sim (not started) + standstill_detector processes and a probe."""
     inv = start_node('inverter_sim', domain_id, *inverter_args)
     det = start_node('standstill_detector', domain_id, *detector_args)
-    probe = Probe(domain_id)
+    probe = Probe(domain_id, probe_name)
     try:
         yield probe
     finally:
@@ -170,12 +173,13 @@ def test_command_authority_is_explicit_and_its_lease_expires(domain_id):
 
 
 def test_detection_while_moving_is_refused(domain_id):
-    """The probe plays the controller and pushes the glider; MAM then refuses."""
+    """The probe plays the controller (by its node name) and pushes the glider; MAM refuses."""
     import math
     from motor_drive_msgs.msg import Measurement, VoltageCommand
     from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP
     with front_end_and_detector(domain_id, ('-p', 'node.min_subscribers:=1', '-p',
-                                            'run.duration:=5.0', '-p', 'run.x0:=0.05')) as probe:
+                                            'run.duration:=5.0', '-p', 'run.x0:=0.05'),
+                                probe_name='position_controller') as probe:
         pub = probe.publisher(VoltageCommand, '/voltage_command', LOCKSTEP)
         state = {'v': 0.0}
 
@@ -195,36 +199,3 @@ def test_detection_while_moving_is_refused(domain_id):
                        and owners[-1].data == 'position_controller')
     assert r.status == StandstillResult.STATUS_FAILED
     assert 'MAM needs standstill' in r.reason
-
-
-def test_launch_style_start_up_without_an_orchestrator(domain_id):
-    """The shipped params file alone (as ros2 launch uses it): detect, init, then run."""
-    from motor_drive_msgs.msg import (DqCurrents, EstimatorState, Measurement, PlantTruth,
-                                      VoltageCommand)
-    from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS
-    from conftest import CONFIG
-    params = str(CONFIG / 'nodes' / 'sensorless_linear.yaml')
-    n = 250
-    probe = Probe(domain_id)
-    # the probe reads every loop topic; node.recorder makes the nodes wait for it
-    for cls, topic in ((Measurement, '/measurement'), (PlantTruth, '/plant_truth'),
-                       (EstimatorState, '/estimator_state'),
-                       (VoltageCommand, '/voltage_command'), (DqCurrents, '/dq_currents')):
-        probe.subscribe(cls, topic, LOCKSTEP)
-    probe.subscribe(StandstillResult, '/standstill_result', RESULT_QOS)
-    procs = [start_node(name, domain_id, '--params-file', params, '-p',
-                        f'run.duration:={n * 80e-6}', '-p', 'node.recorder:=true')
-             for name in ('inverter_sim', 'ekf_estimator', 'position_controller',
-                          'standstill_detector')]
-    try:
-        probe.wait_for(f'sample {n - 1}', lambda: any(
-            t.k == n - 1 for t in probe.received['/plant_truth']), timeout=60)
-        result = probe.received['/standstill_result'][-1]
-        assert result.status == StandstillResult.STATUS_SUCCEEDED
-        first = min(probe.received['/estimator_state'], key=lambda e: e.k)
-        assert first.k == 0 and abs(first.position - result.position) < 1e-3
-        assert all(e.status == EstimatorState.STATUS_TRACKING
-                   for e in probe.received['/estimator_state'])
-    finally:
-        probe.close()
-        stop(*procs)

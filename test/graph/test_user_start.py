@@ -1,0 +1,112 @@
+"""
+The graph as a ROS user meets it (issue 7): started as the launch file starts it, started by
+hand from a shell, stopped with Ctrl-C however SIGINT was inherited, a killed launcher, and a
+paused node. ``motor_drive_startstop`` runs the same trials 20 times and counts them.
+"""
+
+import dataclasses
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.tools import startstop
+from motor_drive.tools.bag import read_trace
+from motor_drive.tools.processes import ros_environment
+from motor_drive.tools.scenarios import resolve_scenario
+from motor_drive.tools.suite import run_suite
+
+pytestmark = pytest.mark.graph
+
+
+def test_the_launch_file_arguments_start_the_drive(domain_id, tmp_path):
+    """Before: the detector's start-up timer ran on /clock, which waits for the detection."""
+    r = startstop.trial_launch(domain_id, tmp_path)
+    assert r['ok'], r['why']
+    assert r['detected']
+
+
+def test_hand_started_nodes_start_and_stop_on_sigint(domain_id, tmp_path):
+    """Four background jobs of a non-interactive shell (SIGINT inherited ignored)."""
+    r = startstop.trial_shell(domain_id, tmp_path)
+    assert r['ok'], r['why']
+
+
+def test_ctrl_c_stops_the_suite_with_sigint_inherited_ignored(domain_id, tmp_path):
+    """Before: the suite ignored SIGINT, hung, and its nodes ran on as orphans."""
+    r = startstop.trial_ctrl_c(domain_id, tmp_path, inherited_ignored=True)
+    assert r['ok'], r['why']
+    assert r['messages'] > 1000
+
+
+def test_a_killed_suite_leaves_no_node_running(domain_id, tmp_path):
+    out = tmp_path / 'run'
+    suite = subprocess.Popen(
+        [startstop.executable('motor_drive_suite'), 'l_e2', '--out', str(out), '--domain-id',
+         str(domain_id), '--duration', '20', '--no-plot'], env=ros_environment(domain_id),
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while len(startstop.children(suite.pid)) < 3 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    nodes = startstop.children(suite.pid)
+    assert len(nodes) == 3, 'the suite did not start its nodes'
+    os.kill(suite.pid, signal.SIGKILL)
+    suite.wait()
+    deadline = time.monotonic() + 30
+    while any(startstop._alive(p) for p in nodes) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [p for p in nodes if startstop._alive(p)], 'a node outlived its killed launcher'
+
+
+def test_a_paused_estimator_leaves_the_trajectory_unchanged(domain_id, tmp_path):
+    """
+    SIGSTOP the estimator for 10 s mid-run, then SIGCONT: lock-step waits, nothing trips,
+    and the run equals the in-process one to 1e-12 (before: the controller tripped after
+    its 2 s estimate timeout).
+    """
+    cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.2}})
+    paused = {}
+
+    def pause_estimator() -> None:
+        log = tmp_path / 'inverter_sim.log'
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            if log.exists() and 'running' in log.read_text():
+                break
+            time.sleep(0.05)
+        found = subprocess.run(['pgrep', '-f', f'motor_drive.nodes.ekf_estimator.*{tmp_path}'],
+                               capture_output=True, text=True).stdout.split()
+        if found:
+            pid = int(found[0])
+            os.kill(pid, signal.SIGSTOP)
+            paused['at'] = time.monotonic()
+            time.sleep(10.0)
+            os.kill(pid, signal.SIGCONT)
+    thread = threading.Thread(target=pause_estimator)
+    thread.start()
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=300,
+                        make_plot=False)
+    thread.join()
+    assert 'at' in paused, 'the estimator was never paused'
+    assert summary['completed'], summary['stop_reason']
+    waits = [m for n, m in _diagnostics(tmp_path / 'bag') if n.endswith('position_controller')
+             and m.startswith('waiting') and 'estimator_state' in m]
+    assert waits, 'the controller never waited: the pause was not mid-run'
+    graph = read_trace(tmp_path / 'bag')
+    local = run_in_process(dataclasses.replace(cfg))
+    for name in ('x_true', 'x_hat', 'u_ab'):
+        np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12, err_msg=name)
+
+
+def _diagnostics(bag) -> list:
+    """(node, message) of every status recorded on /diagnostics."""
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/diagnostics']
+        return [(st.name, st.message) for c, _t, raw in reader.messages(connections=conns)
+                for st in reader.deserialize(raw, c.msgtype).status]
