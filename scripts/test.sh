@@ -8,5 +8,8 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 cd "$root"
 status=0
 "$root/.venv/bin/python" -m pytest "$@" || status=$?
-"$root/.venv/bin/fastdds" shm clean >/dev/null 2>&1 || true   # segments of killed nodes
+# Fast DDS leaves the shared-memory segments of killed nodes behind; its bin/fastdds wrapper
+# runs the system python3 (no psutil), so run its tool with the venv's
+"$root/.venv/bin/python" "$root/.venv/tools/fastdds/fastdds.py" shm clean >/dev/null \
+  || echo "test: fastdds shm clean failed" >&2
 exit $status

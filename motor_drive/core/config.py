@@ -9,13 +9,14 @@ node's ``ParameterDescriptor``, so ranges live in one place.
 import dataclasses
 import math
 import pathlib
+import re
 import typing
 
 import yaml
 
 from motor_drive.core.errors import ConfigError
 
-__all__ = ['spec', 'check_fields', 'from_dict', 'to_dict', 'load_yaml', 'flatten',
+__all__ = ['spec', 'check_fields', 'from_dict', 'to_dict', 'load_yaml', 'parse_yaml', 'flatten',
            'unflatten', 'field_specs']
 
 
@@ -151,6 +152,21 @@ def to_dict(obj) -> dict:
     return out
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading 1e-7 as a number (YAML 1.2) as well as 1.0e-7."""
+
+
+# YAML 1.1, which PyYAML implements, types an exponent without a dot (1e-7) as a string;
+# ROS params files and users write it all the time
+_Loader.add_implicit_resolver('tag:yaml.org,2002:float', re.compile(
+    r'^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$'), list('-+0123456789'))
+
+
+def parse_yaml(text: str):
+    """Parse YAML text (a file, or one ``--set`` value) with the project's loader."""
+    return yaml.load(text, Loader=_Loader)
+
+
 def load_yaml(path) -> dict:
     """Read a YAML mapping; malformed YAML raises ConfigError naming the file and line."""
     path = pathlib.Path(path)
@@ -159,7 +175,7 @@ def load_yaml(path) -> dict:
     except OSError as exc:
         raise ConfigError(f'{path}: cannot read ({exc.strerror})') from None
     try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f'{path}: malformed YAML: {exc}') from None
     if not isinstance(data, dict):

@@ -72,7 +72,7 @@ def spin_until(executor, done, timeout: float) -> bool:
 
 
 def record(bag_path, n_samples: int, start_processes, progress: bool = True,
-           timeout: float = 600.0, prepare=None) -> dict:
+           timeout: float = None, prepare=None, stall_timeout: float = 120.0) -> dict:
     """
     Subscribe to every topic, start the nodes, record until the inverter has finished and
     its last command arrived (n samples of the scenario plus those of the start-up).
@@ -84,6 +84,10 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
 
     Returns {'completed', 'reason', 'samples_per_s', 'messages'}. The bag is closed in
     every case (end of run, dead node, timeout, Ctrl-C), so what was recorded stays readable.
+
+    ``stall_timeout``: wall seconds without a new sample before the run is stopped as
+    stalled (progress, not a total: a loaded machine runs slower, never wrongly).
+    ``timeout``: an optional limit on the whole run.
     """
     # SIGTERM and SIGINT end the recording cleanly; SIGINT is re-armed because a private
     # rclpy context installs no handler and it may have been inherited ignored
@@ -122,7 +126,8 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     executor.add_node(node)
     procs = None
     completed, reason = False, ''
-    t_start = time.monotonic()
+    t_start = t_progress = time.monotonic()
+    seen_k = -1
     t_print = 0.0
     try:
         procs = start_processes()
@@ -153,7 +158,13 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
             if dead:
                 reason = f'node {dead[0]} exited with code {dead[1]} at sample {state["k"] + 1}'
                 break
-            if now - t_start > timeout:
+            if state['k'] != seen_k or start_future is None:
+                seen_k, t_progress = state['k'], now
+            if now - t_progress > stall_timeout:
+                reason = (f'stalled: no new sample for {stall_timeout:.0f} s at sample '
+                          f'{state["k"] + 1}')
+                break
+            if timeout is not None and now - t_start > timeout:
                 reason = f'timeout after {timeout:.0f} s at sample {state["k"] + 1}'
                 break
             if progress and now - t_print > 1.0:

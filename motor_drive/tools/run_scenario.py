@@ -10,8 +10,7 @@ import pathlib
 import sys
 import time
 
-import yaml
-
+from motor_drive.core.config import parse_yaml
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.tools.report import format_report, format_startup, startup_summary, \
@@ -29,7 +28,7 @@ def parse_overrides(items) -> dict:
         if not sep or '.' not in key:
             raise ConfigError(f'--set {item!r}: expected section.key=value')
         section, name = key.split('.', 1)
-        out.setdefault(section, {})[name] = yaml.safe_load(value)
+        out.setdefault(section, {})[name] = parse_yaml(value)
     return out
 
 

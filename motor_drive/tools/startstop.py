@@ -112,11 +112,11 @@ def _until_finished(watcher, procs, timeout: float) -> str:
     return '' if ok else f'not finished within {timeout:.0f} s'
 
 
-def trial_launch(domain_id: int, scratch: pathlib.Path, duration: float = 0.02,
-                 timeout: float = 120.0) -> dict:
-    """The four nodes as the launch file starts them; the drive must start by itself."""
+def trial_launch(domain_id: int, scratch: pathlib.Path, extra=('-p', 'run.duration:=0.02'),
+                 timeout: float = 900.0) -> dict:
+    """The four nodes as the launch file starts them (plus ``extra`` arguments, e.g. a
+    shorter run); the drive must start by itself."""
     watcher = Watcher(domain_id)
-    extra = ('-p', f'run.duration:={duration}')
     env = ros_environment(domain_id)
     procs = [subprocess.Popen(launch_arguments(name, SHIPPED_PARAMS, scratch, extra),
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -158,12 +158,11 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def trial_shell(domain_id: int, scratch: pathlib.Path, duration: float = 0.02,
-                timeout: float = 120.0) -> dict:
+def trial_shell(domain_id: int, scratch: pathlib.Path, run=None, timeout: float = 900.0) -> dict:
     """Hand start from a non-interactive shell (background jobs), then SIGINT to each node."""
-    params = scratch / 'params.yaml'              # the shipped file, a run of ``duration``
+    params = scratch / 'params.yaml'              # the shipped file, ``run`` values changed
     data = yaml.safe_load(SHIPPED_PARAMS.read_text())
-    data['/**']['ros__parameters']['run']['duration'] = duration
+    data['/**']['ros__parameters']['run'].update(run or {'duration': 0.02})
     params.write_text(yaml.safe_dump(data))
     jobs = ' '.join(f'"{executable(n)}" --ros-args --params-file "{params}" &'
                     for n in LAUNCH_NODES)

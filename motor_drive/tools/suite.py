@@ -150,7 +150,7 @@ class Processes:
 
 
 def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = 'lockstep',
-              realtime_rate: float = 1000.0, progress: bool = True, timeout: float = 600.0,
+              realtime_rate: float = 1000.0, progress: bool = True, timeout: float = None,
               make_plot: bool = True, composed: bool = False) -> dict:
     """
     Run ``cfg`` through the graph; return the summary (also written to out/).

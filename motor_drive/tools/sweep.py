@@ -128,7 +128,7 @@ def _startup_run(cfg, i: int, args):
     from motor_drive.tools.bag import read_trace
     from motor_drive.tools.suite import run_suite
     out = args.out / 'startup_graph' / f'run_{i:03d}'
-    s = run_suite(cfg, out, progress=False, timeout=300.0, make_plot=False,
+    s = run_suite(cfg, out, progress=False, make_plot=False,
                   composed=args.composed)
     su = s.get('startup')
     if su is not None and not su['ok']:
@@ -138,19 +138,24 @@ def _startup_run(cfg, i: int, args):
     return read_trace(out / 'bag'), su
 
 
+def startup_draws(seed: int, runs: int, x_min: float, x_max: float) -> list:
+    """(start position, noise seed) of each start-up run: ``--seed`` sets both."""
+    rng = np.random.default_rng(seed)
+    return [(float(rng.uniform(x_min, x_max)), int(rng.integers(1 << 31)))
+            for _ in range(runs)]
+
+
 def sweep_startup(args) -> dict:
     cfg = load_scenario(resolve_scenario('l_e2_startup'))
     cfg = dataclasses.replace(cfg, startup=dataclasses.replace(
         cfg.startup, method=args.method, homing=not args.no_homing),
         run=dataclasses.replace(cfg.run, duration=args.duration))
-    rng = np.random.default_rng(args.seed)
     mp = cfg.motor
     homing = cfg.startup.homing
     ok, reached, detected, abs_right, fails, t_first, t_startup = 0, 0, 0, 0, [], [], []
-    for i in range(args.runs):
+    for i, (x0, seed) in enumerate(startup_draws(args.seed, args.runs, mp.x_min, mp.x_max)):
         print(f'\r  start-up run {i + 1}/{args.runs}', end='', file=sys.stderr, flush=True)
-        x0 = float(rng.uniform(mp.x_min, mp.x_max))
-        run = dataclasses.replace(cfg.run, x0=x0, seed=1000 + i)
+        run = dataclasses.replace(cfg.run, x0=x0, seed=seed)
         tr, su = _startup_run(dataclasses.replace(cfg, run=run), i, args)
         # accepted: detection (and homing: the drive is enabled when the scenario starts)
         accepted = su['ok'] and tr is not None and tr.n > 0 and bool(tr['enabled'][0])

@@ -83,3 +83,21 @@ def test_defaults_are_the_thesis_values():
     assert cfg.ekf.R1 == (10.0, 10.0, 1e-7, 1e-6, 10.0) and cfg.ekf.R2 == (100.0, 100.0)
     assert cfg.inverter.T_s == 80e-6 and cfg.inverter.u_dc == 80.0
     assert math.isclose(cfg.motor.p, 2 * math.pi / 0.032)
+
+
+def test_an_exponent_without_a_dot_is_a_number(tmp_path):
+    """YAML 1.1 reads 1e-7 as a string; scenario files and --set read it as 1.0e-7."""
+    from motor_drive.tools.run_scenario import parse_overrides
+    cfg = load_scenario(_write(tmp_path, 'ekf: {R1: [10, 10, 1e-7, 1E-6, 1e1]}\n'))
+    assert cfg.ekf.R1 == (10.0, 10.0, 1e-7, 1e-6, 10.0)
+    assert parse_overrides(['ekf.P0_scale=1e-7', 'run.name=1x']) == \
+        {'ekf': {'P0_scale': 1e-7}, 'run': {'name': '1x'}}
+
+
+def test_the_start_up_sweep_seed_sets_positions_and_noise():
+    from motor_drive.tools.sweep import startup_draws
+    a, b = startup_draws(9, 50, 0.0, 0.2), startup_draws(10, 50, 0.0, 0.2)
+    assert a == startup_draws(9, 50, 0.0, 0.2)                      # reproducible
+    assert len({s for _x, s in a}) == 50                            # a noise seed per run
+    assert not {s for _x, s in a} & {s for _x, s in b}              # --seed changes them
+    assert all(0.0 <= x <= 0.2 for x, _s in a + b)

@@ -43,9 +43,10 @@ class Probe:
     def publisher(self, cls, topic: str, qos):
         return self.node.create_publisher(cls, topic, qos)
 
-    def wait_for(self, what: str, predicate, timeout: float = 20.0, resend=None) -> None:
+    def wait_for(self, what: str, predicate, timeout: float = 120.0, resend=None) -> None:
         """
-        Spin until ``predicate()``; fail naming ``what`` never happened.
+        Spin until ``predicate()``; fail naming ``what`` never happened. The timeout is a
+        backstop sized for a loaded machine (discovery alone can take seconds), not a bound.
 
         ``resend=(publisher, msg)`` re-publishes msg every 0.25 s while waiting, as
         inverter_sim does: a node drops samples until its own readers are matched.

@@ -19,7 +19,7 @@ from rosbags.rosbag2 import Reader
 from std_srvs.srv import Trigger
 
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
-from motor_drive.tools.suite import ros_environment
+from motor_drive.tools.processes import ros_environment
 
 from graph_helpers import Probe, start_node, stop
 
@@ -44,9 +44,10 @@ def _diag_text(probe, level) -> str:
 @pytest.fixture
 def estimator_and_controller(domain_id):
     args = ('-p', 'run.x0:=0.05', '-p', 'reference.kind:=step', '-p',
-            'reference.positions:=[0.05, 0.05]', '-p', 'node.estimate_timeout:=1.0')
+            'reference.positions:=[0.05, 0.05]')
     procs = [start_node('ekf_estimator', domain_id, *args),
-             start_node('position_controller', domain_id, *args)]
+             start_node('position_controller', domain_id, *args, '-p',
+                        'node.estimate_timeout:=1.0')]
     probe = Probe(domain_id)
     try:
         probe.subscribe(EstimatorState, '/estimator_state', LOCKSTEP)
@@ -123,36 +124,61 @@ def test_skipped_and_stale_samples_are_detected(estimator_and_controller):
     assert _command(probe, 7).enabled
 
 
-def test_silent_estimator_times_out_to_a_safe_command(domain_id):
+def test_a_slow_estimator_is_waited_for_and_a_dead_one_trips(domain_id):
+    """
+    Lock-step: an estimate that is late is waited for and reported, never answered by a
+    wall-clock trip (before: disabled after 2 s); an estimator that died (kill -9; found
+    when DDS drops its participant) ends the wait with a named fault and a safe command.
+    """
     ctl = start_node('position_controller', domain_id, '-p', 'node.estimate_timeout:=0.5')
+    est = start_node('ekf_estimator', domain_id)
     probe = Probe(domain_id)
     try:
         probe.subscribe(VoltageCommand, '/voltage_command', LOCKSTEP)
+        probe.subscribe(DiagnosticArray, '/diagnostics', STATUS)
         pub = probe.publisher(Measurement, '/measurement', LOCKSTEP)
-        probe.wait_for('controller subscribed', lambda: pub.get_subscription_count() >= 1)
-        probe.wait_for('controller publishes commands',
-                       lambda: probe.node.count_publishers('/voltage_command') >= 1)
-        m = _measurement(0)
+        probe.wait_for('both subscribed', lambda: pub.get_subscription_count() >= 2)
+        probe.wait_for('the controller sees the estimator',
+                       lambda: probe.node.count_subscribers('/estimator_state') >= 1
+                       and probe.node.count_publishers('/voltage_command') >= 1)
+        _run_samples(probe, pub, range(3))
+        assert _command(probe, 2).enabled
+        os.kill(est.pid, signal.SIGSTOP)             # slow: no estimate for sample 3
+        m = _measurement(3)
         pub.publish(m)
-        probe.wait_for('a command for k=0', lambda: _command(probe, 0) is not None,
+        probe.wait_for('the controller reporting the wait', lambda: 'for estimator_state k=3'
+                       in _diag_text(probe, DiagnosticStatus.WARN), resend=(pub, m))
+        assert _command(probe, 3) is None            # it waits: no trip, no command
+        os.kill(est.pid, signal.SIGCONT)
+        probe.wait_for('command k=3', lambda: _command(probe, 3) is not None, resend=(pub, m))
+        assert _command(probe, 3).enabled
+        os.kill(est.pid, signal.SIGKILL)             # dead: DDS drops it within its lease
+        m = _measurement(4)
+        pub.publish(m)
+        probe.wait_for('command k=4', lambda: _command(probe, 4) is not None, timeout=120,
                        resend=(pub, m))
-        cmd = _command(probe, 0)
-        assert not cmd.enabled and 'no estimator_state for sample 0' in cmd.fault
+        cmd = _command(probe, 4)
+        assert not cmd.enabled and 'ekf_estimator gone' in cmd.fault
     finally:
         probe.close()
-        stop(ctl)
+        stop(ctl, est)
 
 
-def test_inverter_without_commands_cuts_its_output(domain_id):
+def test_inverter_waits_for_a_slow_holder_and_cuts_a_gone_one(domain_id):
+    """Lock-step: no wall-clock cut while the holder is there; cut once it has gone."""
     inv = start_node('inverter_sim', domain_id, '-p', 'node.min_subscribers:=1', '-p',
                      'node.command_timeout:=0.6')
-    probe = Probe(domain_id)
+    probe = Probe(domain_id, 'position_controller')      # the holder, by its node name
     try:
         probe.subscribe(Measurement, '/measurement', LOCKSTEP)
         probe.subscribe(DiagnosticArray, '/diagnostics', STATUS)
-        probe.publisher(VoltageCommand, '/voltage_command', LOCKSTEP)   # and never publish
-        probe.wait_for('the ERROR diagnostic of the missing command',
-                       lambda: 'no voltage_command for sample 0' in
+        pub = probe.publisher(VoltageCommand, '/voltage_command', LOCKSTEP)   # silent
+        probe.wait_for('the wait reported', lambda: 'waiting' in _diag_text(
+            probe, DiagnosticStatus.WARN))
+        assert not _diag_text(probe, DiagnosticStatus.ERROR)
+        probe.node.destroy_publisher(pub)                # the holder stops publishing
+        probe.wait_for('the ERROR diagnostic of the gone holder',
+                       lambda: 'publishes no voltage_command any more' in
                        _diag_text(probe, DiagnosticStatus.ERROR))
         ks = [m.k for m in probe.received['/measurement']]
         assert ks and set(ks) == {0}                 # waits (re-sending k=0), never advances
@@ -232,3 +258,92 @@ def test_ctrl_c_stops_every_node_and_keeps_the_bag(domain_id, tmp_path):
     assert left.returncode == 1, 'a node process outlived the suite'
     with Reader(out / 'bag') as reader:
         assert reader.message_count > 100
+
+
+def test_a_late_standstill_result_is_waited_for(domain_id):
+    """
+    Hand start (issue 7, item 2): the loop's first sample reaches the estimator before the
+    latched standstill_result (2.4-2.7 s late in the slow discovery mode). Before: the
+    sample was dropped silently and the controller tripped after 2 s. Now the estimator
+    says what it waits for, and the drive starts once the result is there.
+    """
+    from motor_drive_msgs.msg import StandstillResult
+    from motor_drive.nodes.qos import RESULT_QOS
+    args = ('-p', 'run.x0:=0.05', '-p', 'reference.kind:=step', '-p',
+            'reference.positions:=[0.05, 0.05]')
+    procs = [start_node('ekf_estimator', domain_id, *args, '-p',
+                        'node.require_standstill:=true'),
+             start_node('position_controller', domain_id, *args)]
+    probe = Probe(domain_id)
+    try:
+        probe.subscribe(VoltageCommand, '/voltage_command', LOCKSTEP)
+        probe.subscribe(DiagnosticArray, '/diagnostics', STATUS)
+        pub = probe.publisher(Measurement, '/measurement', LOCKSTEP)
+        result = probe.publisher(StandstillResult, '/standstill_result', RESULT_QOS)
+        probe.wait_for('both subscribed', lambda: pub.get_subscription_count() >= 2)
+        m = _measurement(0)
+        pub.publish(m)
+        probe.wait_for('the estimator saying why', lambda: 'waiting for standstill_result'
+                       in _diag_text(probe, DiagnosticStatus.WARN), resend=(pub, m))
+        t0 = time.monotonic()
+        probe.wait_for('3 s of waiting', lambda: time.monotonic() - t0 > 3.0, resend=(pub, m))
+        assert _command(probe, 0) is None            # no trip while it waits
+        result.publish(StandstillResult(status=StandstillResult.STATUS_SUCCEEDED,
+                                        method='mam', position=0.05, position_std=1e-3))
+        probe.wait_for('command k=0', lambda: _command(probe, 0) is not None, resend=(pub, m))
+        assert _command(probe, 0).enabled, _command(probe, 0).fault
+    finally:
+        probe.close()
+        stop(*procs)
+
+
+@pytest.mark.parametrize('node,key', [('ekf_estimator', 'motor.Rr'),
+                                      ('position_controller', 'controller.gain_typo'),
+                                      ('inverter_sim', 'nodee.mode')])
+def test_unknown_parameter_in_a_params_file_is_refused(domain_id, tmp_path, node, key):
+    """Before: ignored silently. Now: exit 2 naming the node and the key."""
+    section, name = key.split('.')
+    params = tmp_path / 'params.yaml'
+    params.write_text(f'/**:\n  ros__parameters:\n    {section}:\n      {name}: 1.0\n')
+    p = start_node(node, domain_id, '--params-file', str(params))
+    out, _ = p.communicate(timeout=120)
+    assert p.returncode == 2, out
+    assert f'node {node}: unknown parameter {key}' in out
+
+
+def test_safety_mode_switches_are_read_only(estimator_and_controller):
+    """controller.feedback decides the estimator-status trip: refused at run time."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    probe, _pub = estimator_and_controller
+    client = probe.node.create_client(SetParameters, '/position_controller/set_parameters')
+    probe.wait_for('the parameter service', client.service_is_ready)
+    results = {}
+    for name, value in (('controller.feedback', 'encoder'), ('controller.i_max', 3.0)):
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        future = client.call_async(req)
+        probe.wait_for(f'set {name}', future.done)
+        results[name] = future.result().results[0]
+    assert not results['controller.feedback'].successful
+    assert 'read-only' in results['controller.feedback'].reason
+    assert results['controller.i_max'].successful          # gains stay re-tunable
+
+
+def test_diagnostics_after_a_fault_are_rate_limited(estimator_and_controller):
+    """
+    After a fault, a WARN for every stale estimate used to alternate with the ERROR at the
+    loop rate (~150 Hz). Changes are still published at once; repeats at most ~2 Hz.
+    """
+    probe, pub = estimator_and_controller
+    est_pub = probe.publisher(EstimatorState, '/estimator_state', LOCKSTEP)
+    _run_samples(probe, pub, range(3))
+    pub.publish(_measurement(3, (0.1, float('nan'), 0.0)))          # the fault
+    probe.wait_for('command k=3', lambda: _command(probe, 3) is not None)
+    t0, n0 = time.monotonic(), len(probe.received['/diagnostics'])
+    for k in range(4, 204):                         # a stale estimate with every sample
+        est_pub.publish(EstimatorState(k=1))
+        _run_samples(probe, pub, [k])
+    elapsed = time.monotonic() - t0
+    mine = [s for arr in probe.received['/diagnostics'][n0:] for s in arr.status
+            if s.name.endswith('position_controller')]
+    assert len(mine) <= 2.0 * elapsed + 4, (len(mine), elapsed)      # 2 Hz, plus changes

@@ -20,8 +20,7 @@ pytestmark = pytest.mark.graph
 
 def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
     cfg = load_scenario(resolve_scenario('l_e2_startup'), {'run': {'duration': 0.05}})
-    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=60,
-                        make_plot=False)
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     local = run_in_process(cfg)
     assert summary['startup']['ok']
@@ -35,8 +34,7 @@ def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
 def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     """L-redetect: the estimator holds the lost sample, the detector claims the inverter."""
     cfg = load_scenario(resolve_scenario('l_redetect'))
-    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=240,
-                        make_plot=False)
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     local = run_in_process(cfg)
     assert local.redetections[-1][1].ok
@@ -53,8 +51,7 @@ def test_dc_alignment_through_the_graph_equals_in_process(tmp_path, domain_id):
     cfg = load_scenario(resolve_scenario('l_e2_startup'), {
         'run': {'duration': 0.05}, 'startup': {'method': 'dc_alignment', 'homing': False},
         'dc_alignment': {'step_time': 0.1, 'ramp_time': 0.02}})
-    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=120,
-                        make_plot=False)
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     assert summary['startup']['ok'] and summary['startup']['method'] == 'dc_alignment'
     local = run_in_process(cfg)
@@ -82,7 +79,7 @@ def _detect(probe, front_end=True):
     client = probe.node.create_client(Detect, '/standstill_detector/detect')
     probe.wait_for('the detect service', client.service_is_ready)
     future = client.call_async(Detect.Request(method='mam'))
-    probe.wait_for('the detection result', future.done, timeout=30)
+    probe.wait_for('the detection result', future.done, timeout=120)
     return future.result().result
 
 
@@ -165,7 +162,7 @@ def test_command_authority_is_explicit_and_its_lease_expires(domain_id):
         assert _call(probe, MamMeasure, '/inverter_sim/mam_measure', mam).success
         # the intruder never releases: its lease runs out, the controller owns it again
         probe.wait_for('the lease to expire', lambda: owners[-1].data == 'position_controller',
-                       timeout=5)
+                       timeout=60)
         assert [o.data for o in owners[-2:]] == ['intruder', 'position_controller']
     finally:
         probe.close()

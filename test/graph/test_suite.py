@@ -29,7 +29,7 @@ def graph_run(tmp_path_factory):
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.1}})
     out = tmp_path_factory.mktemp('suite')
     domain = 50 + __import__('os').getpid() % 10
-    summary = run_suite(cfg, out, domain_id=domain, progress=False, timeout=40)
+    summary = run_suite(cfg, out, domain_id=domain, progress=False)
     return cfg, out, summary
 
 
@@ -83,8 +83,7 @@ def test_composed_nodes_give_the_same_trajectory(tmp_path):
     """The three drive nodes in one process (DESIGN.md §4 composition): the same numbers."""
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.05}})
     domain = 40 + __import__('os').getpid() % 10
-    summary = run_suite(cfg, tmp_path, domain_id=domain, progress=False, timeout=40,
-                        make_plot=False, composed=True)
+    summary = run_suite(cfg, tmp_path, domain_id=domain, progress=False, make_plot=False, composed=True)
     assert summary['completed'], summary['stop_reason']
     graph = read_trace(tmp_path / 'bag')
     local = run_in_process(cfg)
@@ -97,7 +96,7 @@ def test_realtime_mode_runs_on_the_wall_clock(tmp_path):
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.04}})   # 500 samples
     domain = 30 + __import__('os').getpid() % 10
     summary = run_suite(cfg, tmp_path, domain_id=domain, mode='realtime', realtime_rate=400.0,
-                        progress=False, timeout=60, make_plot=False)
+                        progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     assert summary['mode'] == 'realtime'
     assert 0 <= summary['missed_deadlines'] < cfg.n_samples

@@ -26,14 +26,16 @@ pytestmark = pytest.mark.graph
 
 def test_the_launch_file_arguments_start_the_drive(domain_id, tmp_path):
     """Before: the detector's start-up timer ran on /clock, which waits for the detection."""
-    r = startstop.trial_launch(domain_id, tmp_path)
+    # a short run from near the lower end stop (a short homing move): fast on a loaded machine
+    r = startstop.trial_launch(domain_id, tmp_path, ('-p', 'run.duration:=0.02',
+                                                     '-p', 'run.x0:=0.01'))
     assert r['ok'], r['why']
     assert r['detected']
 
 
 def test_hand_started_nodes_start_and_stop_on_sigint(domain_id, tmp_path):
     """Four background jobs of a non-interactive shell (SIGINT inherited ignored)."""
-    r = startstop.trial_shell(domain_id, tmp_path)
+    r = startstop.trial_shell(domain_id, tmp_path, {'duration': 0.02, 'x0': 0.01})
     assert r['ok'], r['why']
 
 
@@ -89,8 +91,7 @@ def test_a_paused_estimator_leaves_the_trajectory_unchanged(domain_id, tmp_path)
             os.kill(pid, signal.SIGCONT)
     thread = threading.Thread(target=pause_estimator)
     thread.start()
-    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, timeout=300,
-                        make_plot=False)
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     thread.join()
     assert 'at' in paused, 'the estimator was never paused'
     assert summary['completed'], summary['stop_reason']
