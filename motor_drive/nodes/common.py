@@ -35,50 +35,59 @@ class Diagnostics:
     """
     One DiagnosticStatus per node on /diagnostics (and the log), rate-limited.
 
-    A change of status is published at once, unless a status of the same or a higher level
-    went out less than ``min_interval`` ago; then the newest one goes out at the end of that
-    interval (a flapping fault cannot flood /diagnostics or the log). ``tick`` also
-    publishes every ``every`` samples.
+    A new status is published at once. A repeat (a status already published within
+    ``hold`` seconds, as when a fault and a warning alternate every sample) waits for the
+    next ``period`` tick, which publishes the newest status; and no more than ``burst``
+    statuses go out in any second. A flapping fault cannot flood /diagnostics or the log.
+    ``tick`` also publishes every ``every`` samples.
     """
 
-    def __init__(self, node, every: int, min_interval: float = 0.5) -> None:
+    def __init__(self, node, every: int, period: float = 0.5, hold: float = 5.0,
+                 burst: int = 2) -> None:
         self.node = node
         self.every = max(int(every), 1)
-        self.min_interval = min_interval
+        self.hold, self.burst = hold, burst
         self.pub = node.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self.level = OK
         self.message = 'starting'
         self.values: dict = {}
         self._count = 0
-        self._sent_at = -math.inf      # wall time of the last publish ...
-        self._window_level = OK        # ... and the highest level sent since
+        self._emitted = {}            # (level, message) -> wall time it was last published
+        self._recent = []             # wall times of the publishes in the last second
         self._pending = False
         self.suppressed = 0
         self.failed_publishes = 0
-        node.create_timer(min_interval, self._flush,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        node.create_timer(period, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def set(self, level: bytes, message: str, **values) -> None:
-        """Set the status; a change is published at once or, if flapping, rate-limited."""
+        """Set the status; published at once if new, at the next tick if a repeat."""
         self.values.update(values)
         if level == self.level and message == self.message:
             return
         self.level, self.message = level, message
-        if time.monotonic() - self._sent_at < self.min_interval and level <= self._window_level:
+        now = time.monotonic()
+        repeat = now - self._emitted.get((level, message), -math.inf) < self.hold
+        if repeat or not self._may_emit(now):
             self._pending = True
             self.suppressed += 1
             return
-        self._emit()
+        self._emit(now)
+
+    def _may_emit(self, now: float) -> bool:
+        self._recent = [t for t in self._recent if now - t < 1.0]
+        return len(self._recent) < self.burst
 
     def _flush(self) -> None:
-        if self._pending and time.monotonic() - self._sent_at >= self.min_interval:
-            self._emit()
-
-    def _emit(self) -> None:
         now = time.monotonic()
-        if now - self._sent_at >= self.min_interval:
-            self._window_level = self.level
-        self._window_level = max(self._window_level, self.level)
+        if self._pending and self._may_emit(now):
+            self._emit(now)
+
+    def _emit(self, now: float) -> None:
+        if len(self._emitted) > 256:          # forget the old ones (k-numbered messages)
+            self._emitted = {key: t for key, t in self._emitted.items()
+                             if now - t < self.hold}
+        self._emitted[(self.level, self.message)] = now
+        self._recent.append(now)
         self._pending = False
         self.publish()
         log = self.node.get_logger()
@@ -104,7 +113,6 @@ class Diagnostics:
             self.publish()
 
     def publish(self) -> None:
-        self._sent_at = time.monotonic()
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()
         st = DiagnosticStatus(level=self.level, name=self.node.get_fully_qualified_name(),
@@ -196,6 +204,9 @@ def run(node_classes, args=None, executor_factory=make_executor) -> None:
             except (ConfigError, ParameterException) as exc:
                 print(f'{cls.__name__}: invalid configuration: {exc}', file=sys.stderr)
                 raise SystemExit(2)
+            except RCLError as exc:       # e.g. DDS security asked for but not available
+                print(f'{cls.__name__}: cannot start: {exc}', file=sys.stderr)
+                raise SystemExit(1)
         executor = executor_factory()
         for node in nodes:
             executor.add_node(node)

@@ -142,7 +142,8 @@ class PositionControllerNode(Node):
     def on_estimate(self, msg: EstimatorState) -> None:
         est = conv.estimate_from_msg(msg)
         if est.k <= self.last_k:
-            if est.k < self.last_k:
+            if est.k < self.last_k and not self.controller.fault:
+                # (once tripped, the controller answers without waiting: estimates come late)
                 self.diag.set(WARN, f'stale estimator_state k={est.k}: ignored')
             return
         self.est[est.k] = est

@@ -10,9 +10,11 @@ non-finite measurement ends the detection as FAILED with the reason; the authori
 released in every case (and its lease expires should this node die).
 
 ``method: dc_alignment`` (the classical baseline, core.standstill.dc_alignment) commands
-the inverter through the lock-step loop instead: while it holds the authority, the
-measurements are stamped with its name, it answers each with a voltage command marked
-``start_up`` (not counted in the scenario), and estimator and controller stand aside.
+the inverter through the lock-step loop instead: its loop node
+``standstill_detector_dc_alignment`` holds the authority (the inverter checks the node that
+publishes each command), the measurements are stamped with that name, it answers each with a
+voltage command marked ``start_up`` (not counted in the scenario), and estimator and
+controller stand aside.
 """
 
 import dataclasses

@@ -58,3 +58,27 @@ def test_a_foreign_publisher_never_steps_the_plant(domain_id):
         intruder.close()
         holder.close()
         stop(inv)
+
+
+def test_sros2_enforce_fails_safe_with_these_wheels(domain_id, tmp_path):
+    """
+    DDS security (SROS2) would let only the suite's enclaves publish commands. The PyPI
+    Fast DDS is built without its security plugins: with ROS_SECURITY_STRATEGY=Enforce a
+    node refuses to start (it does not run unsecured). If this ever passes the other way,
+    the wheels gained security and an opt-in secure mode can be built on them.
+    """
+    import subprocess
+    import sys
+    from motor_drive.tools.processes import ros_environment
+    enclave = tmp_path / 'keystore' / 'enclaves' / 'drive'
+    enclave.mkdir(parents=True)
+    for name in ('identity_ca.cert.pem', 'cert.pem', 'key.pem', 'permissions_ca.cert.pem',
+                 'governance.p7s', 'permissions.p7s'):
+        (enclave / name).write_text('placeholder: never read, the plugins are missing\n')
+    env = dict(ros_environment(domain_id), ROS_SECURITY_ENABLE='true',
+               ROS_SECURITY_STRATEGY='Enforce', ROS_SECURITY_KEYSTORE=str(tmp_path / 'keystore'),
+               ROS_SECURITY_ENCLAVE_OVERRIDE='/drive')
+    done = subprocess.run([sys.executable, '-m', 'motor_drive.nodes.inverter_sim'], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode != 0
+    assert "doesn't have the security libraries" in done.stdout + done.stderr

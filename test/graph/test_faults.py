@@ -346,4 +346,4 @@ def test_diagnostics_after_a_fault_are_rate_limited(estimator_and_controller):
     elapsed = time.monotonic() - t0
     mine = [s for arr in probe.received['/diagnostics'][n0:] for s in arr.status
             if s.name.endswith('position_controller')]
-    assert len(mine) <= 2.0 * elapsed + 4, (len(mine), elapsed)      # 2 Hz, plus changes
+    assert len(mine) <= 2.0 * elapsed + 4, ([s.message for s in mine], elapsed)   # 2 Hz
