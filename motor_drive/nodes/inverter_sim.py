@@ -112,7 +112,7 @@ class InverterSimNode(Node):
         self._lease_until = math.inf
         self.foreign_commands = 0
         self._reported_foreign = set()      # (node, source) pairs already reported
-        self._senders = {}               # voltage_command publisher gid -> node name
+        self._senders = {}                  # voltage_command publisher gid -> node name
         self.pub_authority = self.create_publisher(String, 'command_authority', AUTHORITY_QOS)
         self.pub_authority.publish(String(data=self.owner))
         self.create_service(CommandAuthority, '~/command_authority', self.on_authority)
@@ -290,8 +290,8 @@ class InverterSimNode(Node):
         if gid not in self._senders:         # a new publisher: look the graph up again
             ns = self.get_namespace()
             self._senders = {bytes(i.endpoint_gid): i.node_name
-                                for i in self.get_publishers_info_by_topic('voltage_command')
-                                if i.node_namespace == ns}
+                             for i in self.get_publishers_info_by_topic('voltage_command')
+                             if i.node_namespace == ns}
         return self._senders.get(gid, '')
 
     # --- the loop ---------------------------------------------------------------------
