@@ -43,10 +43,10 @@ def declare_config(node, cls, default, writable: tuple = (), prefix: str = '',
     Declare every leaf of dataclass ``cls`` as a parameter (default from ``default``).
 
     Parameters whose name starts with one of ``writable`` may change at run time (the
-    node re-reads them), except those named in ``read_only``; all others are read-only. Returns the validated config built from
-    the parameter values (YAML overrides). Raises ConfigError naming the parameter when
-    the values are invalid; a run-time change is validated the same way and refused with
-    the ConfigError text.
+    node re-reads them), except those named in ``read_only``; all others are read-only.
+    Returns the validated config built from the parameter values (YAML overrides). Raises
+    ConfigError naming the parameter when the values are invalid; a run-time change is
+    validated the same way and refused with the ConfigError text.
     """
     defaults = flatten(to_dict(default))
     for name, (hint, meta) in field_specs(cls).items():

@@ -100,7 +100,8 @@ def front_end_and_detector(domain_id, inverter_args=(), detector_args=(),
 def test_front_end_that_never_answers_fails_the_detection(domain_id):
     with front_end_and_detector(
             domain_id, ('-p', 'node.mam_front_end:=false', '-p', 'node.autostart:=false'),
-            ('-p', 'node.measurement_timeout:=0.5')) as probe:
+            ('-p', 'node.measurement_timeout:=0.5', '-p',
+             'node.discovery_timeout:=2.0')) as probe:
         r = _detect(probe, front_end=False)
     assert r.status == StandstillResult.STATUS_FAILED
     assert 'inverter_sim/mam_measure not available' in r.reason

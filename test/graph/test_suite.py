@@ -83,7 +83,8 @@ def test_composed_nodes_give_the_same_trajectory(tmp_path):
     """The three drive nodes in one process (DESIGN.md §4 composition): the same numbers."""
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.05}})
     domain = 40 + __import__('os').getpid() % 10
-    summary = run_suite(cfg, tmp_path, domain_id=domain, progress=False, make_plot=False, composed=True)
+    summary = run_suite(cfg, tmp_path, domain_id=domain, progress=False, make_plot=False,
+                        composed=True)
     assert summary['completed'], summary['stop_reason']
     graph = read_trace(tmp_path / 'bag')
     local = run_in_process(cfg)
