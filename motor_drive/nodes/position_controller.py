@@ -68,7 +68,7 @@ class PositionControllerNode(Node):
         self.meas = {}          # k -> (measurement, wall time received)
         self.est = {}           # k -> estimate
         self.last_k = -1
-        self.estimator_seen = False     # an estimator_state publisher was in the graph
+        self.estimator_seen = False     # an estimator_state arrived: one was in the graph
         self.last_msgs = None         # answer to a re-sent measurement
         self.shifting = None          # command held until ~/shift answers (end of homing)
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
@@ -140,6 +140,7 @@ class PositionControllerNode(Node):
         self.try_step(meas.k)
 
     def on_estimate(self, msg: EstimatorState) -> None:
+        self.estimator_seen = True
         est = conv.estimate_from_msg(msg)
         if est.k <= self.last_k:
             if est.k < self.last_k and not self.controller.fault:
@@ -229,11 +230,9 @@ class PositionControllerNode(Node):
             return
         k, (_meas, t_rx) = min(self.meas.items())
         waited = time.monotonic() - t_rx
-        publishers = self.count_publishers('estimator_state')
-        self.estimator_seen = self.estimator_seen or publishers > 0
         if waited <= self.settings.estimate_timeout:
             return
-        if self.estimator_seen and publishers == 0:
+        if self.estimator_seen and self.count_publishers('estimator_state') == 0:
             self.controller.trip(f'no estimator_state for sample {k}: no node publishes '
                                  f'estimator_state any more (ekf_estimator gone)')
             self.try_step(k, timed_out=True)        # answer it without the estimate
