@@ -138,8 +138,8 @@ def publish_loop(pub, msg, diag: Diagnostics, patience: float = 5.0) -> bool:
             pub.publish(msg)
             return True
         except RCLError as exc:
-            if not rclpy.ok():
-                return False          # shutting down (Ctrl-C): nothing to wait for
+            if 'cannot publish data' not in str(exc):
+                return False          # e.g. the context shut down (Ctrl-C): no waiting
             if waited >= patience:
                 diag.failed_publishes += 1
                 diag.set(WARN, f'publish on {pub.topic_name} refused for {waited:.1f} s '

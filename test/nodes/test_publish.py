@@ -41,3 +41,13 @@ def test_a_write_refused_beyond_patience_is_reported_not_raised():
     level, message, values = diag.calls[-1]
     assert level == WARN and '/measurement refused' in message
     assert values == {'failed_publishes': 1}
+
+
+def test_a_publisher_that_is_shutting_down_is_not_waited_for():
+    """Ctrl-C: a write refused because the context shut down ends at once (no 5 s retries)."""
+    class ShutDown(FakePublisher):
+        def publish(self, msg) -> None:
+            raise RCLError("Failed to publish: publisher's context is invalid")
+    pub, diag = ShutDown(0), FakeDiagnostics()
+    assert not publish_loop(pub, 'k=7', diag, patience=60.0)
+    assert diag.failed_publishes == 0 and not diag.calls
