@@ -33,7 +33,7 @@ from motor_drive.nodes.graph import LAUNCH_NODES, uses_sim_time
 from motor_drive.tools.processes import ros_environment, stop
 
 __all__ = ['executable', 'launch_arguments', 'Watcher', 'trial_launch', 'trial_shell',
-           'trial_ctrl_c', 'children', 'main']
+           'trial_ctrl_c', 'children', 'wait_gone', 'main']
 
 SHIPPED_PARAMS = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'nodes' / \
     'sensorless_linear.yaml'
@@ -140,7 +140,8 @@ def children(pid: int) -> list:
     return [int(p) for p in out.split()]
 
 
-def _wait_gone(pids, timeout: float) -> list:
+def wait_gone(pids, timeout: float) -> list:
+    """Wait until the processes ``pids`` have exited; return those still alive."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         alive = [p for p in pids if _alive(p)]
@@ -180,7 +181,7 @@ def trial_shell(domain_id: int, scratch: pathlib.Path, run=None, timeout: float 
         for pid in pids:
             os.kill(pid, signal.SIGINT)
         t_stop = time.monotonic()
-        left = _wait_gone(pids, 30.0)
+        left = wait_gone(pids, 30.0)
         if left and not why:
             why = f'{len(left)} node(s) ignored SIGINT'
         return {'ok': not why, 'why': why, 'seconds': seconds,
@@ -208,9 +209,9 @@ def trial_ctrl_c(domain_id: int, scratch: pathlib.Path, inherited_ignored: bool,
         nodes = children(target)
         os.kill(target, signal.SIGINT)
         t0 = time.monotonic()
-        stuck = _wait_gone([target], 60.0)
+        stuck = wait_gone([target], 60.0)
         stop_s = time.monotonic() - t0
-        orphans = _wait_gone(nodes, 5.0)
+        orphans = wait_gone(nodes, 5.0)
         why = ('the suite ignored SIGINT' if stuck else
                f'{len(orphans)} node(s) outlived the suite' if orphans else '')
         try:

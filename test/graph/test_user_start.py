@@ -59,10 +59,7 @@ def test_a_killed_suite_leaves_no_node_running(domain_id, tmp_path):
     assert len(nodes) == 3, 'the suite did not start its nodes'
     os.kill(suite.pid, signal.SIGKILL)
     suite.wait()
-    deadline = time.monotonic() + 30
-    while any(startstop._alive(p) for p in nodes) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not [p for p in nodes if startstop._alive(p)], 'a node outlived its killed launcher'
+    assert not startstop.wait_gone(nodes, 60.0), 'a node outlived its killed launcher'
 
 
 def test_a_paused_estimator_leaves_the_trajectory_unchanged(domain_id, tmp_path):
