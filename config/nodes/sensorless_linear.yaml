@@ -52,6 +52,11 @@
       convention: L
       implementation: fast
       discretisation: euler
+      estimate_resistance: false
+      resistance_std: 3.0
+      resistance_walk: 0.2
+      inverter_drop: 0.0
+      inverter_fade: 0.1
     monitor:
       innovation_max: 0.5
       innovation_samples: 250
@@ -69,6 +74,7 @@
       hold_current: 1.5
       hold_window: 0.002
       feedback: estimate
+      load_feedforward: false
     reference:
       kind: multi_step
       positions:
@@ -85,6 +91,34 @@
       K_f: 1.0
       m: 1.0
       T_s: 1.0
+    plant:
+      R: 1.0
+      L: 1.0
+      K_m: 1.0
+      K_f: 1.0
+      m: 1.0
+      thermal:
+        enabled: false
+        T_initial: 20.0
+        T_ambient: 20.0
+        T_ref: 20.0
+        alpha: 0.00393
+        heat_capacity: 60.0
+        thermal_resistance: 1.85
+      dead_time: 0.0
+      device_drop: 0.0
+      dead_time_current: 0.05
+      current_offset:
+      - 0.0
+      - 0.0
+      - 0.0
+      current_gain:
+      - 1.0
+      - 1.0
+      - 1.0
+      ripple_amplitude: 0.0
+      ripple_period: 0.0
+      ripple_phase: 0.0
     startup:
       method: mam
       table: etel_ild_06-030.csv

@@ -14,9 +14,11 @@ from motor_drive.core.control.position import ControllerConfig, PositionControll
 from motor_drive.core.ekf import EkfConfig, make_ekf
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.homing import Homing
+from motor_drive.core.inverter import inverter_voltage_error
 from motor_drive.core.linear_pmsm import LinearPmsmParams
 from motor_drive.core.lock_monitor import LockMonitor, LockMonitorConfig
 from motor_drive.core.plant import MeasurementSample
+from motor_drive.core.transforms import inverse_clarke
 
 __all__ = ['EstimateSample', 'CommandSample', 'DriveEstimator', 'DriveController']
 
@@ -36,6 +38,7 @@ class EstimateSample:
     observable: bool
     status: int
     fault: str
+    resistance: float = math.nan    # ohm, the EKF's resistance state (NaN without it)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,9 +103,21 @@ class DriveEstimator:
         self.predict(meas)
         return est
 
+    def applied_voltage(self, meas: MeasurementSample) -> tuple:
+        """The voltage over [k, k+1] as the drive knows it: commanded, less its bridge's loss."""
+        u = meas.u_ab
+        cfg = self.ekf.cfg
+        if cfg.inverter_drop and meas.output_enabled:
+            # the drive's model of its own bridge, on the estimated (less noisy) currents
+            x = self.ekf.x_list()
+            e = inverter_voltage_error(inverse_clarke(x[0], x[1]), cfg.inverter_drop,
+                                       cfg.inverter_fade)
+            u = (u[0] + e[0], u[1] + e[1])
+        return u
+
     def predict(self, meas: MeasurementSample) -> None:
         """Time update to k+1 with the voltage the inverter holds over [k, k+1]."""
-        self.ekf.predict(meas.u_ab)
+        self.ekf.predict(self.applied_voltage(meas))
 
     def update(self, meas: MeasurementSample) -> EstimateSample:
         """Measurement update of sample k and lock check; return the posterior."""
@@ -112,7 +127,8 @@ class DriveEstimator:
         x = self.ekf.x_list()
         fault = self.monitor.check(self.ekf.innovation, x[2], x[3])
         est = EstimateSample(
-            k=meas.k, x=tuple(x), P=self.ekf.P_flat(),
+            k=meas.k, x=tuple(x[:5]), P=self.ekf.P_flat(),
+            resistance=x[5] if len(x) > 5 else math.nan,
             theta_e=self.ekf.theta_e, innovation=self.ekf.innovation, nis=self.ekf.nis,
             observable=self.monitor.observable(x[2]),
             status=STATUS_LOST if fault else STATUS_TRACKING, fault=fault)
@@ -181,6 +197,7 @@ class DriveController:
 
     def step(self, meas: MeasurementSample, est, reference) -> CommandSample:
         """Return the voltage command of sample k."""
+        load = 0.0
         if self.cfg.feedback == 'encoder':
             x_p, v_p = meas.encoder_position, meas.encoder_velocity
             theta = self.model.p * x_p
@@ -189,7 +206,7 @@ class DriveController:
                 self.trip(f'estimator: {est.fault or "not tracking"}', estimator=True)
             elif self.fault and self.estimator_fault and self.resume:
                 self.restart()        # re-initialised by a new standstill detection
-            x_p, v_p, theta = est.x[3], est.x[2], est.theta_e
+            x_p, v_p, theta, load = est.x[3], est.x[2], est.theta_e, est.x[4]
         if self.homing_active:
             return self._home(meas, theta, v_p, x_p)
         if self.t0 is None:
@@ -199,7 +216,7 @@ class DriveController:
             self.trip(f'position reference is not finite ({x_ref})')
         if self.fault:
             return self.disabled(meas.k, x_ref)
-        out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref)
+        out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref, load)
         return self._command(meas.k, out, theta, x_ref)
 
     def _home(self, meas, theta: float, v_p: float, x_p: float) -> CommandSample:

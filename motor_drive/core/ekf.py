@@ -18,6 +18,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 import numpy as np
 
 from motor_drive.core.config import check_fields, spec
+from motor_drive.core.errors import ConfigError
 from motor_drive.core.linear_pmsm import LinearPmsmParams
 from motor_drive.core.transforms import wrap_angle
 
@@ -51,27 +52,55 @@ class EkfConfig:
     discretisation: str = dataclasses.field(default='euler', metadata=spec(
         choices=('euler', 'zoh'), source='Persson (4.18) = euler',
         doc='current prediction: explicit Euler, or exact decay + mid-sample EMF angle'))
+    estimate_resistance: bool = dataclasses.field(default=False, metadata=spec(
+        doc='beyond the thesis: the phase resistance as a sixth, random-walk state'))
+    resistance_std: float = dataclasses.field(default=3.0, metadata=spec(
+        '', gt=0.0, le=10.0, doc='initial 1-sigma of R relative to the nominal: wide, a drive '
+        'model at 10 % of the true R (Table 6.2) must still converge'))
+    resistance_walk: float = dataclasses.field(default=0.2, metadata=spec(
+        'ohm/sqrt(s)', ge=0.0, le=1e3, doc='random walk of R (heating, dead-time share)'))
+    inverter_drop: float = dataclasses.field(default=0.0, metadata=spec(
+        'V', ge=0.0, le=100.0, doc='beyond the thesis: the per-leg voltage the drive expects '
+        'to lose to its own dead time and device drop (u_dc t_d / T_s + V_device); the EKF '
+        'subtracts it from the commanded voltage'))
+    inverter_fade: float = dataclasses.field(default=0.1, metadata=spec(
+        'A', gt=0.0, le=10.0, doc='the expected loss fades as tanh(i / this)'))
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.estimate_resistance and self.discretisation != 'euler':
+            raise ConfigError('ekf.estimate_resistance = true needs ekf.discretisation = '
+                              f'euler, not {self.discretisation!r}')
+
+    @property
+    def n_states(self) -> int:
+        """5 (Persson's state) or 6 with the resistance state."""
+        return 6 if self.estimate_resistance else 5
 
 
 def process_noise(cfg: EkfConfig, T_s: float) -> list:
     """Return the diagonal of the discrete process noise Q for the chosen convention."""
     r = cfg.R1
     if cfg.convention == 'L':
-        return [T_s ** 2 * v for v in r[:4]] + [r[4]]
-    if cfg.convention == 'D':
+        q = [T_s ** 2 * v for v in r[:4]] + [r[4]]
+    elif cfg.convention == 'D':
         # Persson's load state is T_s F_L (phi in (6.21) has no T_s): var(F_L) = R1[4]/T_s^2.
-        return list(r[:4]) + [r[4] / T_s ** 2]
-    return [T_s ** 2 * v for v in r]
+        q = list(r[:4]) + [r[4] / T_s ** 2]
+    else:
+        q = [T_s ** 2 * v for v in r]
+    if cfg.estimate_resistance:
+        q.append(cfg.resistance_walk ** 2 * T_s)
+    return q
 
 
-def initial_covariance(cfg: EkfConfig, T_s: float, position_std: float = 0.0) -> np.ndarray:
+def initial_covariance(cfg: EkfConfig, T_s: float, position_std: float = 0.0,
+                       R_nominal: float = 0.0) -> np.ndarray:
     """Return P0 = B R1 B^T = T_s^2 R1, Persson (6.25); a known position spread overrides."""
     p0 = [T_s ** 2 * v for v in cfg.R1]
     if position_std > 0.0:
         p0[3] = position_std ** 2
+    if cfg.estimate_resistance:
+        p0.append((cfg.resistance_std * R_nominal) ** 2)
     return np.diag(p0)
 
 
@@ -90,6 +119,11 @@ def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float, zoh: bool = False) 
     c = math.cos(mp.p * xp)
     L = mp.L
     dv = T_s * (1.5 * mp.K_m * (i_b * c - i_a * s) - mp.K_f * v - F) / mp.m
+    if len(x) == 6:            # resistance state, a random walk: R+ = R
+        R = x[5]
+        return [i_a + T_s * (u_ab[0] - R * i_a + mp.K_m * v * s) / L,
+                i_b + T_s * (u_ab[1] - R * i_b - mp.K_m * v * c) / L,
+                v + dv, xp + T_s * v, F, R]
     if zoh:
         a = math.exp(-T_s * mp.R / L)
         b = (1.0 - a) / mp.R
@@ -107,7 +141,8 @@ def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float, zoh: bool = False) 
 def transition(x, mp: LinearPmsmParams, T_s: float, zoh: bool = False) -> list:
     """Return A_k = I + T_s grad g (4.18); with ``zoh`` the current rows of that map."""
     G = jacobian(x, mp)
-    A = [[(1.0 if i == j else 0.0) + T_s * G[i][j] for j in range(5)] for i in range(5)]
+    n = len(G)
+    A = [[(1.0 if i == j else 0.0) + T_s * G[i][j] for j in range(n)] for i in range(n)]
     if zoh:
         v, xp = x[2], x[3]
         a = math.exp(-T_s * mp.R / mp.L)
@@ -122,17 +157,26 @@ def transition(x, mp: LinearPmsmParams, T_s: float, zoh: bool = False) -> list:
 
 
 def jacobian(x, mp: LinearPmsmParams) -> list:
-    """Return grad g of (6.9) + (6.21) as 5 rows, Persson (6.15) with sin(p x_p) [erratum]."""
+    """
+    Return grad g of (6.9) + (6.21), Persson (6.15) with sin(p x_p) [erratum]: 5 rows, or 6
+    with the resistance state x[5] (d(di/dt)/dR = -i/L).
+    """
     i_a, i_b, v, xp = x[0], x[1], x[2], x[3]
     s = math.sin(mp.p * xp)
     c = math.cos(mp.p * xp)
     L, p, K_m, m = mp.L, mp.p, mp.K_m, mp.m
     a = 1.5 * K_m / m
-    return [[-mp.R / L, 0.0, K_m * s / L, p * K_m * v * c / L, 0.0],
-            [0.0, -mp.R / L, -K_m * c / L, p * K_m * v * s / L, 0.0],
-            [-a * s, a * c, -mp.K_f / m, a * p * (-i_b * s - i_a * c), -1.0 / m],
-            [0.0, 0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 0.0, 0.0]]
+    R = x[5] if len(x) == 6 else mp.R
+    G = [[-R / L, 0.0, K_m * s / L, p * K_m * v * c / L, 0.0],
+         [0.0, -R / L, -K_m * c / L, p * K_m * v * s / L, 0.0],
+         [-a * s, a * c, -mp.K_f / m, a * p * (-i_b * s - i_a * c), -1.0 / m],
+         [0.0, 0.0, 1.0, 0.0, 0.0],
+         [0.0, 0.0, 0.0, 0.0, 0.0]]
+    if len(x) == 6:
+        for row, d in zip(G, (-i_a / L, -i_b / L, 0.0, 0.0, 0.0)):
+            row.append(d)
+        G.append([0.0] * 6)
+    return G
 
 
 class _EkfBase:
@@ -158,15 +202,18 @@ class FilterpyEkf(_EkfBase):
 
     def __init__(self, mp, cfg, T_s, position: float, position_std: float = 0.0) -> None:
         super().__init__(mp, cfg, T_s)
-        self.kf = ExtendedKalmanFilter(dim_x=5, dim_z=2)
+        self.kf = ExtendedKalmanFilter(dim_x=cfg.n_states, dim_z=2)
         self.kf.Q = np.diag(self.q_diag)
         self.kf.R = np.diag(cfg.R2)
         self.reset(position, position_std)
 
     def reset(self, position: float, position_std: float = 0.0) -> None:
-        """Initialise at rest at ``position`` (m), Persson §4.9: x0 = [0, 0, 0, x, 0]."""
-        self.kf.x = np.array([0.0, 0.0, 0.0, float(position), 0.0])
-        self.kf.P = initial_covariance(self.cfg, self.T_s, position_std)
+        """Initialise at rest at ``position`` (m), Persson §4.9: x0 = [0, 0, 0, x, 0(, R)]."""
+        x0 = [0.0, 0.0, 0.0, float(position), 0.0]
+        if self.cfg.estimate_resistance:
+            x0.append(self.mp.R)
+        self.kf.x = np.array(x0)
+        self.kf.P = initial_covariance(self.cfg, self.T_s, position_std, self.mp.R)
 
     def shift_position(self, dx: float) -> None:
         """Move the position estimate by dx (m); P unchanged (a whole-period correction)."""
@@ -179,12 +226,13 @@ class FilterpyEkf(_EkfBase):
         return self.kf.P
 
     def P_flat(self) -> tuple:
-        return tuple(self.kf.P.ravel().tolist())
+        """Persson's 5 x 5 block of P, row-major (the message's covariance)."""
+        return tuple(self.kf.P[:5, :5].ravel().tolist())
 
     def update(self, i_ab) -> None:
         """Measurement update with the measured currents (A), then symmetrise P (4.23)."""
         z = np.asarray(i_ab, dtype=float)
-        H = np.hstack([np.eye(2), np.zeros((2, 3))])
+        H = np.hstack([np.eye(2), np.zeros((2, self.cfg.n_states - 2))])
         self.kf.update(z, lambda _x: H, lambda x: x[:2])
         self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
         self.innovation = (float(self.kf.y[0]), float(self.kf.y[1]))
@@ -268,6 +316,9 @@ class FastEkf(_EkfBase):
 
 
 def make_ekf(mp, cfg: EkfConfig, T_s: float, position: float, position_std: float = 0.0):
-    """Return the configured implementation initialised at ``position`` (m)."""
-    cls = FastEkf if cfg.implementation == 'fast' else FilterpyEkf
+    """
+    Return the configured implementation initialised at ``position`` (m); FastEkf is
+    written out for Persson's 5 states, so the resistance state runs on filterpy.
+    """
+    cls = FastEkf if cfg.implementation == 'fast' and cfg.n_states == 5 else FilterpyEkf
     return cls(mp, cfg, T_s, position, position_std)

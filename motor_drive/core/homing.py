@@ -35,7 +35,9 @@ class Homing:
                  u_max: float) -> None:
         self.cfg = startup
         self.model = model
+        # no load feed-forward: the end stop's force is the load the move looks for
         cfg = dataclasses.replace(controller_cfg, i_max=startup.homing_current,
+                                  load_feedforward=False,
                                   hold_current=min(controller_cfg.hold_current,
                                                    startup.homing_current))
         self.core = PositionController(model, cfg, T_s, u_max)

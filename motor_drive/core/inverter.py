@@ -11,7 +11,8 @@ import math
 
 from motor_drive.core.config import check_fields, spec
 
-__all__ = ['InverterConfig', 'CurrentSensorConfig', 'limit_voltage', 'quantise']
+__all__ = ['InverterConfig', 'CurrentSensorConfig', 'limit_voltage', 'quantise',
+           'inverter_voltage_error']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,3 +79,16 @@ def quantise(value: float, step: float, full_scale: float) -> float:
     if step > 0.0:
         value = round(value / step) * step
     return min(max(value, -full_scale), full_scale)
+
+
+def inverter_voltage_error(i_abc: tuple, drop: float, i_fade: float) -> tuple:
+    """
+    Return the alpha-beta voltage error of dead time and device drop for phase currents i_abc.
+
+    Each leg loses ``drop`` = u_dc t_d / T_s + V_device against its current's direction (the
+    classic average dead-time model), faded by tanh(i / i_fade) near zero current. The full
+    Clarke transform drops the common mode, which a star winding never sees
+    (``transforms.clarke`` assumes a zero sum).
+    """
+    a, b, c = (-drop * math.tanh(i / i_fade) for i in i_abc)
+    return (2.0 * a - b - c) / 3.0, (b - c) / math.sqrt(3.0)

@@ -7,6 +7,7 @@ is zero (Persson §6.3.1), so the 3-phase model (6.3) reduces exactly to (6.9) w
 amplitude-invariant Clarke transform; hence the force constant 3/2 K_m.
 """
 
+import copy
 import dataclasses
 import math
 
@@ -89,6 +90,13 @@ class LinearPmsm(MotorModel):
 
     def theta_e(self, position):
         return self.params.p * position
+
+    def set_resistance(self, R: float) -> None:
+        # once per sample under the thermal model: a copy with R set, not dataclasses.replace,
+        # whose re-validation costs 20 us; R > 0 holds by construction (R_ref (1 + a dT))
+        params = copy.copy(self.params)
+        object.__setattr__(params, 'R', R)
+        self.params = params
 
     def clamp(self, x):
         if x[3] < self.params.x_min:

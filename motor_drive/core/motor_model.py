@@ -21,5 +21,9 @@ class MotorModel:
         """Return the electrical angle (rad) of a mechanical position."""
         raise NotImplementedError
 
+    def set_resistance(self, R: float) -> None:
+        """Set the winding resistance (ohm): the plant's thermal model heats the winding."""
+        raise NotImplementedError
+
     def clamp(self, x: list) -> None:
         """Apply end stops to state ``x`` in place (none by default)."""

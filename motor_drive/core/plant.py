@@ -10,9 +10,10 @@ import math
 
 import numpy as np
 
-from motor_drive.core.inverter import (CurrentSensorConfig, InverterConfig, limit_voltage,
-                                       quantise)
+from motor_drive.core.inverter import (CurrentSensorConfig, inverter_voltage_error,
+                                       InverterConfig, limit_voltage, quantise)
 from motor_drive.core.loads import LoadConfig
+from motor_drive.core.motor_instance import force_ripple, PlantConfig, WindingThermal
 from motor_drive.core.motor_model import MotorModel
 from motor_drive.core.transforms import clarke, inverse_clarke, wrap_angle
 
@@ -44,12 +45,12 @@ class TruthSample:
     position: float
     theta_e: float
     load_force: float
+    winding_temperature: float = math.nan      # degC, NaN without the thermal model
 
 
-def rk4_step(model: MotorModel, x: list, u_ab: tuple, load: LoadConfig, h: float) -> list:
-    """Advance the 4-element state ``x`` by one classical RK4 step of h (s); load per stage."""
+def rk4_step(model: MotorModel, x: list, u_ab: tuple, force, h: float) -> list:
+    """Advance the 4-element state ``x`` by one RK4 step of h (s); ``force(x_p, v_p)`` per stage."""
     f = model.derivatives
-    force = load.force
     x0, x1, x2, x3 = x
     a0, a1, a2, a3 = f(x, u_ab, force(x3, x2))
     hh = 0.5 * h
@@ -71,24 +72,31 @@ class SimulatedPlant:
     Parameters
     ----------
     model : MotorModel
-        Truth model of the motor.
+        Truth model of the motor (this instance's parameters, not the drive's).
     inverter, sensor, load
         Power stage, current/encoder sensor and load configuration.
     x0 : float
         Initial position (m); the motor starts at rest with zero current.
     rng : numpy.random.Generator
         Source of the measurement noise (the only randomness of a run).
+    instance : PlantConfig
+        What this motor adds to the model: heating, inverter errors, sensor errors, ripple.
 
     """
 
     def __init__(self, model: MotorModel, inverter: InverterConfig,
                  sensor: CurrentSensorConfig, load: LoadConfig, x0: float,
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, instance: PlantConfig = PlantConfig()) -> None:
         self.model = model
         self.inverter = inverter
         self.sensor = sensor
         self.load = load
         self.rng = rng
+        self.instance = instance
+        self.thermal = (WindingThermal(instance.thermal, model.params.R)
+                        if instance.thermal.enabled else None)
+        self._inverter_drop = instance.inverter_drop(inverter.u_dc, inverter.T_s)
+        self._ripple = instance.ripple_amplitude > 0.0
         self.x = [0.0, 0.0, 0.0, float(x0)]
         self.k = 0
         self.enabled = True
@@ -98,10 +106,12 @@ class SimulatedPlant:
 
     def measure(self) -> MeasurementSample:
         """Sample the currents (noise + ADC) and report the voltage held over [k, k+1]."""
-        i_a, i_b, i_c = inverse_clarke(self.x[0], self.x[1])
+        i_abc = inverse_clarke(self.x[0], self.x[1])
         noise = self.rng.standard_normal(3) * self.sensor.noise_std
         step, fs = self.sensor.lsb, self.sensor.adc_full_scale
-        i_abc = tuple(quantise(i + float(n), step, fs) for i, n in zip((i_a, i_b, i_c), noise))
+        gain, offset = self.instance.current_gain, self.instance.current_offset
+        i_abc = tuple(quantise(g * i + o + float(n), step, fs)
+                      for i, g, o, n in zip(i_abc, gain, offset, noise))
         res = self.sensor.encoder_resolution
         pos = self.x[3] if res == 0.0 else math.floor(self.x[3] / res) * res
         return MeasurementSample(
@@ -113,7 +123,15 @@ class SimulatedPlant:
         """Return the true state at sample k."""
         return TruthSample(k=self.k, i_ab=(self.x[0], self.x[1]), velocity=self.x[2],
                            position=self.x[3], theta_e=wrap_angle(self.model.theta_e(self.x[3])),
-                           load_force=self.load.force(self.x[3], self.x[2]))
+                           load_force=self.force(self.x[3], self.x[2]),
+                           winding_temperature=self.thermal.T if self.thermal else math.nan)
+
+    def force(self, x_p: float, v_p: float) -> float:
+        """External force on the motor (N): the load plus this motor's force ripple."""
+        f = self.load.force(x_p, v_p)
+        if self._ripple:
+            f += force_ripple(x_p, self.instance, self.model.params.pole_period)
+        return f
 
     def apply(self, u_ab: tuple, enabled: bool) -> None:
         """Take the command of sample k; a disabled or non-finite command applies zero."""
@@ -128,11 +146,22 @@ class SimulatedPlant:
 
     def advance(self) -> None:
         """Integrate over [k, k+1] with the held voltage and move to sample k+1."""
-        h = self.inverter.T_s / self.inverter.substeps
+        inv = self.inverter
+        h = inv.T_s / inv.substeps
         x = self.x
-        for _ in range(self.inverter.substeps):
-            x = rk4_step(self.model, x, self._u_now, self.load, h)
+        force = self.force if self._ripple else self.load.force
+        for _ in range(inv.substeps):
+            u = self._u_now
+            if self._inverter_drop and self.enabled:
+                # the error follows the current's sign: evaluated per substep, held over it
+                e = inverter_voltage_error(inverse_clarke(x[0], x[1]), self._inverter_drop,
+                                           self.instance.dead_time_current)
+                u = (u[0] + e[0], u[1] + e[1])
+            x = rk4_step(self.model, x, u, force, h)
             self.model.clamp(x)
+        if self.thermal is not None:
+            self.thermal.advance((x[0], x[1]), inv.T_s)
+            self.model.set_resistance(self.thermal.R)
         self.x = x
         self._u_now = self._u_next
         self.k += 1

@@ -11,7 +11,7 @@ import pathlib
 
 import numpy as np
 
-from motor_drive.core.config import check_fields, from_dict, load_yaml, spec
+from motor_drive.core.config import check_fields, from_dict, load_yaml, spec, unflatten
 from motor_drive.core.control.position import ControllerConfig
 from motor_drive.core.drive import DriveController, DriveEstimator, STATUS_TRACKING
 from motor_drive.core.ekf import EkfConfig
@@ -20,6 +20,7 @@ from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
 from motor_drive.core.linear_pmsm import LinearPmsm, LinearPmsmParams
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.lock_monitor import LockMonitorConfig
+from motor_drive.core.motor_instance import PlantConfig
 from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.profiles import make_profile, ReferenceConfig
 from motor_drive.core.standstill.dc_alignment import DcAlignmentConfig
@@ -93,6 +94,7 @@ class DriveConfig:
     controller: ControllerConfig = ControllerConfig()
     reference: ReferenceConfig = ReferenceConfig()
     model_error: ModelError = ModelError()
+    plant: PlantConfig = PlantConfig()
     startup: StartupConfig = StartupConfig()
     mam: MamPhysicsConfig = MamPhysicsConfig()
     dc_alignment: DcAlignmentConfig = DcAlignmentConfig()
@@ -111,6 +113,12 @@ class DriveConfig:
         return self.motor.scaled(L=e.L, R=e.R, K_m=e.K_m, K_f=e.K_f, m=e.m)
 
     @property
+    def true_motor(self) -> LinearPmsmParams:
+        """The plant's motor instance: the nominal data times ``plant``'s factors."""
+        p = self.plant
+        return self.motor.scaled(L=p.L, R=p.R, K_m=p.K_m, K_f=p.K_f, m=p.m)
+
+    @property
     def drive_T_s(self) -> float:
         """Sampling period the drive's discretisation assumes (s)."""
         return self.inverter.T_s * self.model_error.T_s
@@ -121,10 +129,38 @@ class DriveConfig:
         return int(round(self.run.duration / self.inverter.T_s))
 
 
-def load_scenario(path, overrides: dict = None) -> DriveConfig:
-    """Load a scenario YAML (with its ``motor_file``) into a validated DriveConfig."""
+PROFILES = ('exact', 'real_motor')
+
+
+def _merge(base: dict, top: dict) -> dict:
+    """Return ``base`` updated by ``top``, nested mappings merged key by key."""
+    out = dict(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            value = _merge(out[key], value)
+        out[key] = value
+    return out
+
+
+def load_profile(name: str) -> dict:
+    """
+    Return the sections of plant profile ``name``: 'exact' (the plant is the drive's model,
+    as in the thesis's simulations) or a file of config/profiles/ ('real_motor').
+    """
+    if name not in PROFILES:
+        raise ConfigError(f'profile = {name!r}: must be one of {list(PROFILES)}')
+    return {} if name == 'exact' else load_yaml(config_dir() / 'profiles' / f'{name}.yaml')
+
+
+def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> DriveConfig:
+    """
+    Load a scenario YAML (with its ``motor_file``) into a validated DriveConfig.
+
+    Precedence: defaults < plant profile < the scenario file < ``overrides`` (whose keys may
+    be dotted within a section, as ``--set plant.thermal.enabled=true`` gives them).
+    """
     path = pathlib.Path(path)
-    data = load_yaml(path)
+    data = _merge(load_profile(profile), load_yaml(path))
     motor_file = data.pop('motor_file', None)
     if motor_file is not None:
         motor_path = config_dir() / 'motors' / motor_file
@@ -135,7 +171,7 @@ def load_scenario(path, overrides: dict = None) -> DriveConfig:
         if 'mam' in motor:
             data['mam'] = {**motor['mam'], **data.get('mam', {})}
     for key, value in (overrides or {}).items():
-        data.setdefault(key, {}).update(value)
+        data = _merge(data, {key: unflatten(value)})
     try:
         return from_dict(DriveConfig, data, base=DriveConfig())
     except ConfigError as exc:
@@ -162,8 +198,8 @@ def drive_controller(cfg: DriveConfig) -> DriveController:
 def build_blocks(cfg: DriveConfig):
     """Return (plant, estimator, controller, reference) for a run, fresh and seeded."""
     rng = np.random.default_rng(cfg.run.seed)
-    plant = SimulatedPlant(LinearPmsm(cfg.motor), cfg.inverter, cfg.sensor, cfg.load,
-                           cfg.run.x0, rng)
+    plant = SimulatedPlant(LinearPmsm(cfg.true_motor), cfg.inverter, cfg.sensor, cfg.load,
+                           cfg.run.x0, rng, cfg.plant)
     return plant, drive_estimator(cfg), drive_controller(cfg), make_profile(cfg.reference)
 
 

@@ -7,7 +7,8 @@ __all__ = ['Trace', 'FIELDS']
 # name -> number of columns
 FIELDS = {
     't': 1, 'i_abc_meas': 3, 'u_ab': 2, 'x_true': 1, 'v_true': 1, 'theta_true': 1,
-    'i_ab_true': 2, 'load_true': 1, 'x_hat': 5, 'theta_hat': 1, 'nis': 1, 'status': 1,
+    'i_ab_true': 2, 'load_true': 1, 'temperature_true': 1, 'x_hat': 5, 'R_hat': 1,
+    'theta_hat': 1, 'nis': 1, 'status': 1,
     'x_ref': 1, 'u_cmd': 2, 'enabled': 1, 'i_dq': 2, 'i_dq_ref': 2,
 }
 
@@ -38,9 +39,11 @@ class Trace:
         d['theta_true'][i] = truth.theta_e
         d['i_ab_true'][i] = truth.i_ab
         d['load_true'][i] = truth.load_force
+        d['temperature_true'][i] = truth.winding_temperature
         d['x_hat'][i] = est.x
         d['theta_hat'][i] = est.theta_e
         d['nis'][i] = est.nis
+        d['R_hat'][i] = est.resistance
         d['status'][i] = est.status
         d['x_ref'][i] = cmd.position_ref
         d['u_cmd'][i] = cmd.u_ab

@@ -74,6 +74,7 @@ def truth_to_msg(tr, t: float, frame: str, msg=None) -> PlantTruth:
     msg.i_ab = list(tr.i_ab)
     msg.velocity, msg.position = tr.velocity, tr.position
     msg.theta_e, msg.load_force = tr.theta_e, tr.load_force
+    msg.winding_temperature = tr.winding_temperature
     return msg
 
 
@@ -86,6 +87,7 @@ def estimate_to_msg(e: EstimateSample, t: float, frame: str, msg=None) -> Estima
     msg.covariance = list(e.P)
     msg.theta_e = e.theta_e
     msg.velocity, msg.position, msg.load = e.x[2], e.x[3], e.x[4]
+    msg.resistance = e.resistance
     msg.innovation = list(e.innovation)
     msg.nis = e.nis
     msg.observable = e.observable
@@ -103,7 +105,8 @@ def estimate_from_msg(msg: EstimatorState) -> EstimateSample:
         status, fault = EstimatorState.STATUS_LOST, 'estimator_state.x is not finite'
     return EstimateSample(k=int(msg.k), x=x, P=tuple(msg.covariance), theta_e=msg.theta_e,
                           innovation=tuple(msg.innovation), nis=msg.nis,
-                          observable=msg.observable, status=status, fault=fault)
+                          observable=msg.observable, status=status, fault=fault,
+                          resistance=msg.resistance)
 
 
 def command_to_msgs(c: CommandSample, t: float, frame: str, source: str,

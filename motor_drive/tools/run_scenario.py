@@ -12,7 +12,7 @@ import time
 
 from motor_drive.core.config import parse_yaml
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.scenario import load_scenario, PROFILES, run_in_process
 from motor_drive.tools.report import format_report, format_startup, startup_summary, \
     write_report
 from motor_drive.tools.scenarios import resolve_scenario, scenario_names
@@ -37,10 +37,10 @@ def _progress(k: int, n: int) -> None:
 
 
 def run_one(name: str, out_root: pathlib.Path, overrides: dict, make_plot: bool,
-            quiet: bool = False) -> dict:
+            quiet: bool = False, profile: str = 'exact') -> dict:
     """Run one scenario; return its summary with the wall time and speed added."""
     path = resolve_scenario(name)
-    cfg = load_scenario(path, overrides)
+    cfg = load_scenario(path, overrides, profile)
     t0 = time.perf_counter()
     trace = run_in_process(cfg, None if quiet else _progress)
     wall = time.perf_counter() - t0
@@ -50,7 +50,9 @@ def run_one(name: str, out_root: pathlib.Path, overrides: dict, make_plot: bool,
     extra = {'wall_time_s': wall, 'realtime_factor': simulated / wall}
     if trace.startup is not None:
         extra['startup'] = startup_summary(trace.startup, cfg.run.x0)
-    return write_report(trace, out_root / path.stem, cfg, extra, make_plot)
+    extra['profile'] = profile
+    out = out_root / (path.stem if profile == 'exact' else f'{path.stem}.{profile}')
+    return write_report(trace, out, cfg, extra, make_plot)
 
 
 def main(argv=None) -> int:
@@ -60,16 +62,19 @@ def main(argv=None) -> int:
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/inprocess'))
     ap.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
                     help='override a config value, e.g. --set controller.hold_current=0')
+    ap.add_argument('--profile', choices=PROFILES, default='exact',
+                    help='plant: the drive\'s exact model (thesis) or config/profiles/'
+                         'real_motor.yaml (a motor that differs from it)')
     ap.add_argument('--no-plot', action='store_true')
     args = ap.parse_args(argv)
     names = scenario_names() if args.all else (args.scenarios or ['l_e2'])
     try:
         overrides = parse_overrides(args.set)
         for name in names:
-            s = run_one(name, args.out, overrides, not args.no_plot)
+            s = run_one(name, args.out, overrides, not args.no_plot, profile=args.profile)
             if s.get('startup'):
                 print(format_startup(s['startup']))
-            print(format_report(f'{s["scenario"]} (in-process)', s))
+            print(format_report(f'{s["scenario"]} (in-process, {args.profile})', s))
             print(f'  {"speed":42s} {s["realtime_factor"]:.2f} x real time')
     except ConfigError as exc:
         print(f'motor_drive_scenario: {exc}', file=sys.stderr)

@@ -21,7 +21,7 @@ import yaml
 
 from motor_drive.core.config import to_dict
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.scenario import DriveConfig, load_scenario
+from motor_drive.core.scenario import DriveConfig, load_scenario, PROFILES
 from motor_drive.nodes.graph import uses_sim_time
 from motor_drive.tools.processes import ros_environment, start_node, stop
 from motor_drive.tools.scenarios import resolve_scenario
@@ -215,13 +215,15 @@ def main(argv=None) -> int:
     ap.add_argument('--composed', action='store_true',
                     help='run the three drive nodes in one process (faster; same topics)')
     ap.add_argument('--no-plot', action='store_true')
+    ap.add_argument('--profile', choices=PROFILES, default='exact',
+                    help='plant: the exact model or config/profiles/real_motor.yaml')
     ap.add_argument('--write-params', type=pathlib.Path, metavar='FILE',
                     help='only write the nodes\' params file for the scenario and exit')
     args = ap.parse_args(argv)
     try:
         path = resolve_scenario(args.scenario)
         overrides = {'run': {'duration': args.duration}} if args.duration else None
-        cfg = load_scenario(path, overrides)
+        cfg = load_scenario(path, overrides, args.profile)
     except ConfigError as exc:
         print(f'motor_drive_suite: {exc}', file=sys.stderr)
         return 2

@@ -8,8 +8,12 @@ motor_drive_sweep: the thesis's multi-run experiments.
   startup     issue 3: start-up (standstill detection, EKF init, homing) from uniformly random
               true positions over the travel, then L-E2; the fraction without lost lock.
               In-process by default, through the ROS 2 graph with --graph.
+  motors      issue 8: random motor instances (every parameter within +-10 %, R 70-150 %),
+              each started up (MAM, homing) from a random position, then L-E2; the fraction
+              with correct motion. Run it with --profile real_motor.
 
-Results go to runs/sweeps/<name>.json and a table on stdout; progress on stderr.
+--profile real_motor runs any of them on the real-motor plant (config/profiles/).
+Results go to runs/sweeps/<name>[.<profile>].json and a table on stdout; progress on stderr.
 """
 
 import argparse
@@ -23,7 +27,7 @@ import numpy as np
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.metrics import summarise
-from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.scenario import load_scenario, PROFILES, run_in_process
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.report import startup_summary
 from motor_drive.tools.scenarios import resolve_scenario
@@ -69,7 +73,7 @@ def robustness_correct(cfg, name: str, factor: float) -> tuple:
 
 
 def sweep_capture(args) -> dict:
-    cfg = load_scenario(resolve_scenario('l_s3'))
+    cfg = load_scenario(resolve_scenario('l_s3'), profile=args.profile)
     offsets = np.linspace(-args.range_mm, args.range_mm, args.runs) * 1e-3
     rows = []
     for i, off in enumerate(offsets):
@@ -94,7 +98,7 @@ def sweep_capture(args) -> dict:
 
 
 def sweep_robustness(args) -> dict:
-    cfg = load_scenario(resolve_scenario('l_e2'))
+    cfg = load_scenario(resolve_scenario('l_e2'), profile=args.profile)
     params = args.params or list(TABLE_6_2)
     res = {}
     for name in params:
@@ -146,7 +150,7 @@ def startup_draws(seed: int, runs: int, x_min: float, x_max: float) -> list:
 
 
 def sweep_startup(args) -> dict:
-    cfg = load_scenario(resolve_scenario('l_e2_startup'))
+    cfg = load_scenario(resolve_scenario('l_e2_startup'), profile=args.profile)
     cfg = dataclasses.replace(cfg, startup=dataclasses.replace(
         cfg.startup, method=args.method, homing=not args.no_homing),
         run=dataclasses.replace(cfg.run, duration=args.duration))
@@ -205,6 +209,52 @@ def sweep_startup(args) -> dict:
     return res
 
 
+# issue 8: the spread of the random motors, as factors on the nominal data
+MOTOR_SPREAD = {'R': (0.7, 1.5), 'L': (0.9, 1.1), 'K_m': (0.9, 1.1), 'K_f': (0.9, 1.1),
+                'm': (0.9, 1.1)}
+
+
+def motor_draws(seed: int, runs: int, x_min: float, x_max: float) -> list:
+    """(plant factors, start position, noise seed) of each random-motor run."""
+    rng = np.random.default_rng([seed, 8])
+    return [({k: float(rng.uniform(*b)) for k, b in MOTOR_SPREAD.items()},
+             float(rng.uniform(x_min, x_max)), int(rng.integers(1 << 31))) for _ in range(runs)]
+
+
+def sweep_motors(args) -> dict:
+    cfg = load_scenario(resolve_scenario('l_e2' if args.known_start else 'l_e2_startup'),
+                        profile=args.profile)
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, duration=args.duration))
+    mp = cfg.motor
+    ok, fails = 0, []
+    for i, (factors, x0, seed) in enumerate(motor_draws(args.seed, args.runs, mp.x_min,
+                                                        mp.x_max)):
+        print(f'\r  motor {i + 1}/{args.runs} ({ok} correct)', end='', file=sys.stderr,
+              flush=True)
+        run = dataclasses.replace(cfg.run, x0=cfg.run.x0 if args.known_start else x0, seed=seed)
+        c = dataclasses.replace(cfg, run=run, plant=dataclasses.replace(cfg.plant, **factors))
+        tr = run_in_process(c)
+        s = summarise(tr, mp.pole_period) if tr.n else None
+        started = tr.startup is None or tr.startup.ok
+        # correct motion: started, the lock held, every target reached within 2 mm
+        good = (started and s is not None and not s['lock_lost']
+                and s['final_position_error_mm'] <= 2.0)
+        ok += good
+        if not good:
+            fails.append({'factors': factors, 'x0_mm': 1e3 * x0, 'seed': seed,
+                          'reason': (tr.startup.reason if not started else
+                                     'lock lost' if s['lock_lost'] else
+                                     f'final error {s["final_position_error_mm"]:.2f} mm')})
+    print(file=sys.stderr)
+    res = {'profile': args.profile, 'runs': args.runs, 'spread': MOTOR_SPREAD,
+           'start': 'known (L-E2)' if args.known_start else 'MAM + homing',
+           'correct_percent': 100.0 * ok / args.runs, 'failures': fails,
+           'target': '>= 99 % correct motion (issue 8)'}
+    print(f'random motors ({args.profile}, {args.runs} runs, start {res["start"]}): '
+          f'{res["correct_percent"]:.1f} % correct motion')
+    return res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -226,16 +276,25 @@ def main(argv=None) -> int:
     st.add_argument('--graph', action='store_true',
                     help='run each start-up through the ROS 2 graph (motor_drive_suite)')
     st.add_argument('--composed', action='store_true', help='with --graph: one process')
+    mo = sub.add_parser('motors', help='random motor instances, start-up included')
+    mo.add_argument('--runs', type=int, default=200)
+    mo.add_argument('--seed', type=int, default=8)
+    mo.add_argument('--duration', type=float, default=0.3, help='L-E2 part (s)')
+    mo.add_argument('--known-start', action='store_true',
+                    help='L-E2 from its known start, no standstill detection and homing')
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/sweeps'))
+    ap.add_argument('--profile', choices=PROFILES, default='exact',
+                    help='plant: the exact model or config/profiles/real_motor.yaml')
     args = ap.parse_args(argv)
     try:
         res = {'capture': sweep_capture, 'robustness': sweep_robustness,
-               'startup': sweep_startup}[args.sweep](args)
+               'startup': sweep_startup, 'motors': sweep_motors}[args.sweep](args)
     except ConfigError as exc:
         print(f'motor_drive_sweep: {exc}', file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / f'{args.sweep}.json'
+    suffix = '' if args.profile == 'exact' else f'.{args.profile}'
+    path = args.out / f'{args.sweep}{suffix}.json'
     path.write_text(json.dumps(res, indent=2) + '\n')
     print(f'written {path}')
     return 0

@@ -10,6 +10,7 @@ float64 theta_e             # estimated electrical angle, wrapped to [-pi, pi) [
 float64 position            # [m]
 float64 velocity            # [m/s]
 float64 load                # estimated load force [N]
+float64 resistance          # estimated phase resistance [ohm]; NaN without that state
 float64[2] innovation       # y_k - C x_prior [A]
 float64 nis                 # normalised innovation squared of this update
 bool observable             # false near zero speed (no EMF: Persson §4.10)

@@ -5,7 +5,8 @@ uint64 k                    # sample index
 float64 t                   # sample time [s] = k * T_s
 float64[3] i_abc            # measured phase currents [A] (noise + ADC quantisation)
 float64[2] i_ab             # Clarke of i_abc, amplitude-invariant (Persson 3.4) [A]
-float64[2] u_ab             # voltage the inverter applies over [k, k+1] [V] (delayed, saturated command)
+float64[2] u_ab             # voltage commanded over [k, k+1] [V] (delayed, saturated); dead time
+                            # and device drops are not in it: the DSP does not know them
 float64 u_dc                # DC bus voltage [V]
 bool encoder_valid          # true when an encoder position is present (evaluation/sensored runs)
 float64 encoder_position    # encoder position [m] (linear) or [rad] (rotary)

@@ -5,4 +5,5 @@ float64[2] i_ab             # [A]
 float64 velocity            # [m/s]
 float64 position            # [m]
 float64 theta_e             # wrapped to [-pi, pi) [rad]
-float64 load_force          # external load force acting on the glider [N]
+float64 load_force          # external force on the glider: load + force ripple [N]
+float64 winding_temperature # [degC]; NaN without the thermal model

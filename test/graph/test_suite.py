@@ -80,8 +80,13 @@ def test_graph_and_in_process_give_the_same_trajectory(graph_run):
 
 
 def test_composed_nodes_give_the_same_trajectory(tmp_path):
-    """The three drive nodes in one process (DESIGN.md §4 composition): the same numbers."""
-    cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.05}})
+    """
+    The three drive nodes in one process (DESIGN.md §4 composition): the same numbers. On the
+    real-motor plant with the resistance state, so every plant.* and ekf.* value the profile
+    sets reaches the nodes as a parameter (a missed one would change the trajectory).
+    """
+    cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.05}}, 'real_motor')
+    assert not cfg.plant.exact and cfg.ekf.estimate_resistance
     domain = 40 + __import__('os').getpid() % 10
     summary = run_suite(cfg, tmp_path, domain_id=domain, progress=False, make_plot=False,
                         composed=True)
@@ -90,6 +95,9 @@ def test_composed_nodes_give_the_same_trajectory(tmp_path):
     local = run_in_process(cfg)
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
     np.testing.assert_allclose(graph['x_true'], local['x_true'], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(graph['R_hat'], local['R_hat'], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(graph['temperature_true'], local['temperature_true'], rtol=0,
+                               atol=1e-12)
 
 
 def test_realtime_mode_runs_on_the_wall_clock(tmp_path):

@@ -44,6 +44,9 @@ class ControllerConfig:
         'm', ge=0.0, le=1.0, doc='|r - x| below which the locking rule (6.46) is active'))
     feedback: str = dataclasses.field(default='estimate', metadata=spec(
         choices=('estimate', 'encoder'), doc='sensorless (EKF) or sensored (L-S1)'))
+    load_feedforward: bool = dataclasses.field(default=False, metadata=spec(
+        doc='beyond the thesis: add the EKF load estimate to the force reference, '
+            'i_q_ref += F_L / (3/2 K_m); the LQ alone leaves F_L / (3/2 K_m K_r) static error'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -101,12 +104,18 @@ class PositionController:
         self._saturated = False
 
     def step(self, i_ab: tuple, theta_e: float, v_p: float, x_p: float,
-             x_ref: float) -> ControlOutput:
-        """Return the voltage command for measured currents and the (estimated) state."""
+             x_ref: float, load: float = 0.0) -> ControlOutput:
+        """
+        Return the voltage command for measured currents and the (estimated) state; ``load``
+        is the estimated load force F_L (N), used with ``load_feedforward``.
+        """
         mp, cfg = self.model, self.cfg
         i_d, i_q = park(i_ab[0], i_ab[1], theta_e)
         # Persson (6.47): i_q_ref = -K_q [v, x] + K_r r, saturated at the current limit
         i_q_ref = -self.K_q[0] * v_p - self.K_q[1] * x_p + self.K_r * x_ref
+        if cfg.load_feedforward:
+            # Persson (6.21): m dv/dt = 3/2 K_m i_q - K_f v - F_L; cancel F_L
+            i_q_ref += load / mp.force_constant
         i_q_ref = min(max(i_q_ref, -cfg.i_max), cfg.i_max)
         # Persson (6.46), with |i_q| (erratum): lock the glider near the target
         i_d_ref = 0.0
