@@ -1,6 +1,6 @@
 # Issue 8: L-E2's steps for 10 s while the winding heats from 20 degC to about 120 degC
 # (R x 1.39). The thermal constants are accelerated so that 10 s give the heating of a long
-# duty cycle (C = 3.5 J/K, R_th = 10 K/W: tau = 35 s; the real ETEL's is minutes); run it
+# duty cycle (C = 4 J/K, R_th = 10 K/W: tau = 40 s; the real ETEL's is minutes); run it
 # with --profile real_motor for the rest of the real motor (dead time, sensor errors, spread).
 motor_file: etel_ild06_030.yaml
 run:
@@ -21,5 +21,5 @@ plant:
     enabled: true
     T_initial: 20.0
     T_ambient: 20.0
-    heat_capacity: 3.5
+    heat_capacity: 4.0
     thermal_resistance: 10.0

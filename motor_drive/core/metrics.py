@@ -95,4 +95,9 @@ def summarise(trace, pole_period: float) -> dict:
                                                        np.sign(trace['i_dq_ref'][0, 1]) * 1e-6),
         **holding(trace),
     }
+    # a real-motor plant (issue 8): winding heating and the EKF's resistance state
+    for key, field in (('winding_temperature_end_c', 'temperature_true'),
+                       ('resistance_estimate_end_ohm', 'R_hat')):
+        if np.isfinite(trace[field][-1]):
+            out[key] = float(trace[field][-1])
     return out

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import (CurrentSensorConfig, inverter_voltage_error,
                                        InverterConfig, limit_voltage, quantise)
 from motor_drive.core.loads import LoadConfig
@@ -17,7 +18,9 @@ from motor_drive.core.motor_instance import force_ripple, PlantConfig, WindingTh
 from motor_drive.core.motor_model import MotorModel
 from motor_drive.core.transforms import clarke, inverse_clarke, wrap_angle
 
-__all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step']
+__all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step', 'MAM_REST_SPEED']
+
+MAM_REST_SPEED = 1e-3     # m/s: above this the MAM front end's reading is not valid
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,6 +128,16 @@ class SimulatedPlant:
                            position=self.x[3], theta_e=wrap_angle(self.model.theta_e(self.x[3])),
                            load_force=self.force(self.x[3], self.x[2]),
                            winding_temperature=self.thermal.T if self.thermal else math.nan)
+
+    def mam_measure(self, front_end, phase: str, f: float, i_hat: float, sign: int) -> float:
+        """
+        One reading of the MAM front end (core.standstill.mam_physics) on this glider; the
+        front end needs it at rest, so a moving glider is refused here, on the plant's side:
+        the drive never reads the true speed.
+        """
+        if abs(self.x[2]) > MAM_REST_SPEED:
+            raise ConfigError(f'glider moving at {self.x[2]:.3f} m/s: MAM needs standstill')
+        return front_end.measure(self.x[3], phase, f, i_hat, sign)
 
     def force(self, x_p: float, v_p: float) -> float:
         """External force on the motor (N): the load plus this motor's force ripple."""

@@ -120,16 +120,15 @@ def dc_alignment_result(theta_e: float, duration: float, model,
 def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
            table: ReferenceTable = None, rng=None,
            dc_cfg: DcAlignmentConfig = None) -> StartupResult:
-    """Run the configured detection on ``plant`` (which must be at rest)."""
-    if abs(plant.x[2]) > 1e-3:
-        raise ConfigError(f'standstill detection requested while moving '
-                          f'({plant.x[2]:.3f} m/s)')
+    """
+    Run the configured detection on ``plant``; a MAM reading of a moving glider is refused
+    by the plant's front end (ConfigError), as inverter_sim's ~/mam_measure refuses it.
+    """
     if cfg.method == 'mam':
         if mam_cfg is None or table is None:
             raise ConfigError('MAM start-up needs the motor\'s "mam" section and a table')
         fe = MamFrontEnd(mam_cfg, model.pole_period, rng)
-        x = plant.x[3]
-        u = {k: fe.measure(x, k[0], cfg.frequency, cfg.i_hat, k[1]) for k in SEQUENCE}
+        u = {k: plant.mam_measure(fe, k[0], cfg.frequency, cfg.i_hat, k[1]) for k in SEQUENCE}
         return mam_result(cfg, u, table, model)
     if cfg.method == 'dc_alignment':
         r = align(plant, dc_cfg or DcAlignmentConfig(), model)

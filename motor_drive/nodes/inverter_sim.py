@@ -32,6 +32,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
+from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import build_blocks, DriveConfig
 from motor_drive.core.standstill.mam_physics import MamFrontEnd
 from motor_drive.nodes import conversions as conv
@@ -186,21 +187,22 @@ class InverterSimNode(Node):
     # --- start-up ---------------------------------------------------------------------
     def on_mam_measure(self, req, resp):
         """One high-frequency measurement of the simulated MAM front end (Persson §5.4.1)."""
-        v = self.plant.x[2]
         resp.success, resp.amplitude = False, float('nan')
         if req.source != self.owner:
             resp.message = (f'{req.source or "(no source)"} does not hold the command '
                             f'authority ({self.owner} does): claim it first')
-        elif abs(v) > 1e-3:
-            resp.message = f'glider moving at {v:.3f} m/s: MAM needs standstill'
         elif req.phase not in ('a', 'b', 'c') or req.sign not in (1, -1):
             resp.message = f'phase {req.phase!r} / sign {req.sign} invalid (a|b|c, +-1)'
         elif not (math.isfinite(req.frequency) and req.frequency > 0
                   and math.isfinite(req.i_hat) and 0 < req.i_hat <= 1.0):
             resp.message = f'frequency {req.frequency} Hz / i_hat {req.i_hat} A out of range'
         else:
-            u = self.mam.measure(self.plant.x[3], req.phase, req.frequency, req.i_hat,
-                                 req.sign)
+            try:
+                u = self.plant.mam_measure(self.mam, req.phase, req.frequency, req.i_hat,
+                                           req.sign)
+            except ConfigError as exc:            # moving
+                resp.message = str(exc)
+                return resp
             fault, rail = self.settings.mam_fault, self.settings.mam_rail
             if fault == 'non_finite':
                 u = float('nan')

@@ -17,13 +17,17 @@ KEYS = (('final_position_error_mm', 'final position error', 'mm'),
         ('peak_speed_m_s', 'peak speed', 'm/s'),
         ('peak_current_a', 'peak phase current', 'A'),
         ('peak_phase_voltage_v', 'peak phase voltage', 'V'),
-        ('lock_lost', 'lock lost', ''))
+        ('lock_lost', 'lock lost', ''),
+        ('winding_temperature_end_c', 'winding temperature at the end', 'degC'),
+        ('resistance_estimate_end_ohm', 'resistance estimate at the end', 'ohm'))
 
 
 def format_report(name: str, summary: dict) -> str:
     """Return the short human-readable report of a run."""
     lines = [f'{name}: {summary["samples"]} samples, {summary["duration_s"]:.3f} s simulated']
     for key, text, unit in KEYS:
+        if key not in summary:
+            continue
         v = summary[key]
         lines.append(f'  {text:42s} {v:.3f} {unit}' if not isinstance(v, bool)
                      else f'  {text:42s} {v}')

@@ -8,8 +8,7 @@ import pytest
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.metrics import summarise
-from motor_drive.core.scenario import build_blocks, load_scenario, run_in_process
-from motor_drive.core.startup import detect
+from motor_drive.core.scenario import build_blocks, Detection, load_scenario, run_in_process
 from motor_drive.tools.scenarios import resolve_scenario
 
 
@@ -42,10 +41,11 @@ def test_refused_detection_keeps_the_drive_off(cfg):
 
 
 def test_detection_while_moving_is_refused(cfg):
+    """The plant's front end refuses a moving glider: the drive never reads the true speed."""
     plant, *_ = build_blocks(cfg)
     plant.x[2] = 0.2
-    with pytest.raises(ConfigError, match='standstill detection requested while moving'):
-        detect(cfg.startup, plant, cfg.drive_model, cfg.mam, None, np.random.default_rng(0))
+    with pytest.raises(ConfigError, match='glider moving at 0.200 m/s: MAM needs standstill'):
+        Detection(cfg)(plant)
 
 
 def test_missing_or_foreign_table_is_named(cfg, tmp_path):
@@ -166,3 +166,27 @@ def test_clearing_a_fault_mid_homing_starts_the_homing_afresh(cfg):
     controller.clear()
     assert controller.homing_active and controller.homing.samples == 0
     assert len(controller.homings) == 2
+
+
+def test_no_drive_decision_reads_the_truth(cfg, monkeypatch):
+    """
+    Start-up, homing and L-E2 with every truth field scrambled: the drive's estimates and
+    commands stay the same to the bit (issue 8 §4: the drive sees only measurements).
+    """
+    from motor_drive.core import plant as plant_module
+    run = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, duration=0.05))
+    honest = run_in_process(run)
+    true_truth = plant_module.SimulatedPlant.truth
+    rng = np.random.default_rng(3)
+
+    def scrambled(self):
+        t = true_truth(self)
+        return dataclasses.replace(t, **{f: float(rng.normal()) for f in (
+            'velocity', 'position', 'theta_e', 'load_force', 'winding_temperature')},
+            i_ab=tuple(rng.normal(size=2)))
+    monkeypatch.setattr(plant_module.SimulatedPlant, 'truth', scrambled)
+    lied = run_in_process(run)
+    assert lied.start_up_samples == honest.start_up_samples > 0
+    assert not np.array_equal(lied['x_true'], honest['x_true'])     # the truth was scrambled
+    for field in ('x_hat', 'u_cmd', 'enabled', 'i_dq_ref'):
+        np.testing.assert_array_equal(lied[field], honest[field])
