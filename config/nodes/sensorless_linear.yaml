@@ -54,7 +54,7 @@
       discretisation: euler
       estimate_resistance: false
       resistance_std: 3.0
-      resistance_walk: 0.2
+      resistance_walk: 150.0
       inverter_drop: 0.0
       inverter_fade: 0.1
     monitor:

@@ -25,5 +25,4 @@ plant:
 # time (1 us = 1.0 V) and assumes 0.6 V of device drop: 0.2 V short of this plant's.
 ekf:
   estimate_resistance: true
-  resistance_walk: 150.0   # ohm/sqrt(s)
   inverter_drop: 1.6       # V per leg

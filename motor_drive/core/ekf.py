@@ -1,7 +1,8 @@
 """
 Stator-frame Extended Kalman filter with load-force state, Persson §4.6, (6.9), (6.21).
 
-State x = [i_alpha, i_beta, v_p, x_p, F_L]; measurement y = [i_alpha, i_beta]; input u =
+State x = [i_alpha, i_beta, v_p, x_p, F_L] (and R with ``estimate_resistance``, beyond the
+thesis: issue 8); measurement y = [i_alpha, i_beta]; input u =
 the voltage applied over the coming sample. Discretisation is Persson's (4.18): explicit
 Euler prediction x+ = x + T_s (g(x) + B u) and A_k = I + T_s grad g. Persson's R1 (process)
 and R2 (measurement) are filterpy's Q and R.
@@ -57,8 +58,11 @@ class EkfConfig:
     resistance_std: float = dataclasses.field(default=3.0, metadata=spec(
         '', gt=0.0, le=10.0, doc='initial 1-sigma of R relative to the nominal: wide, a drive '
         'model at 10 % of the true R (Table 6.2) must still converge'))
-    resistance_walk: float = dataclasses.field(default=0.2, metadata=spec(
-        'ohm/sqrt(s)', ge=0.0, le=1e3, doc='random walk of R (heating, dead-time share)'))
+    resistance_walk: float = dataclasses.field(default=150.0, metadata=spec(
+        'ohm/sqrt(s)', ge=0.0, le=1e3, doc='random walk of R: far faster than heating, since '
+        'R also takes up the part of the bridge loss the drive\'s model misses, which turns '
+        'with every current sign (at 30 or 60, L-E2 on the real motor with a drive model of '
+        'R x 0.1 loses the lock)'))
     inverter_drop: float = dataclasses.field(default=0.0, metadata=spec(
         'V', ge=0.0, le=100.0, doc='beyond the thesis: the per-leg voltage the drive expects '
         'to lose to its own dead time and device drop (u_dc t_d / T_s + V_device); the EKF '

@@ -11,7 +11,7 @@ from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.scenarios import resolve_scenario
 
-ROBUST = {'estimate_resistance': True, 'resistance_walk': 150.0}
+ROBUST = {'estimate_resistance': True}
 
 
 def _angle_error_max(tr) -> float:
