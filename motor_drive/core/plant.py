@@ -96,8 +96,10 @@ class SimulatedPlant:
         self.load = load
         self.rng = rng
         self.instance = instance
-        self.thermal = (WindingThermal(instance.thermal, model.params.R)
-                        if instance.thermal.enabled else None)
+        self.thermal = None
+        if instance.thermal.enabled:
+            self.thermal = WindingThermal(instance.thermal, model.params.R)
+            model.set_resistance(self.thermal.R)      # the winding starts at T_initial
         self._inverter_drop = instance.inverter_drop(inverter.u_dc, inverter.T_s)
         self._ripple = instance.ripple_amplitude > 0.0
         self.x = [0.0, 0.0, 0.0, float(x0)]
