@@ -231,7 +231,8 @@ def sweep_motors(args) -> dict:
                                                         mp.x_max)):
         print(f'\r  motor {i + 1}/{args.runs} ({ok} correct)', end='', file=sys.stderr,
               flush=True)
-        run = dataclasses.replace(cfg.run, x0=cfg.run.x0 if args.known_start else x0, seed=seed)
+        x0 = cfg.run.x0 if args.known_start else x0
+        run = dataclasses.replace(cfg.run, x0=x0, seed=seed)
         c = dataclasses.replace(cfg, run=run, plant=dataclasses.replace(cfg.plant, **factors))
         tr = run_in_process(c)
         s = summarise(tr, mp.pole_period) if tr.n else None
