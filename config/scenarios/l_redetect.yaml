@@ -1,5 +1,5 @@
 # Re-detection after a lost lock (issue 3 §3): the L-E2 start-up (MAM, homing), two moves,
-# then, while the glider holds at 80 mm, an upset throws the angle estimate 180 deg el off
+# then, while the glider holds at 30 mm, an upset throws the angle estimate 180 deg el off
 # (a shock or a glitch of the current sensor). The lock monitor declares the lock lost and
 # the output goes off; with startup.redetect the glider comes to rest, MAM detects again,
 # the EKF restarts there, homing finds the pole pair, and the moves go on.
@@ -10,7 +10,7 @@ run:
   duration: 0.8
   seed: 43
   x0: 0.1377
-  upset_at: 1.13
+  upset_at: 1.07
   upset_angle: 180.0
 reference:
   kind: multi_step

@@ -3,22 +3,25 @@ Sensorless homing: find the pole pair at the lower end stop (beyond the thesis).
 
 MAM and DC alignment know theta_e, but not which electrical period the glider is in. The
 end stop is an index (Persson §4.9 asks for one): drive towards it at ``homing_speed`` with
-``homing_current``, detect the stall (speed estimate below 2 mm/s for 20 ms while the
-reference is beyond the stop), then shift the estimate by the whole periods that put it on
+``homing_current``, detect the stall (the position estimate moved less than 40 um in the
+last 20 ms, i.e. a mean speed below 2 mm/s, while the reference is beyond the stop), then shift the estimate by the whole periods that put it on
 x_min. A whole-period shift leaves theta_e, and so the EKF's dynamics, unchanged.
 
 ``Homing.step`` runs one sample; the drive controller owns it (DriveController), so the
 in-process runner and the position_controller node home the same way.
 """
 
+import collections
 import dataclasses
 
 from motor_drive.core.control.position import ControllerConfig, ControlOutput, PositionController
 
 __all__ = ['Homing', 'STALL_SPEED', 'STALL_TIME', 'LEAD_MAX']
 
-STALL_SPEED = 2e-3      # m/s: below this the glider counts as stalled ...
-STALL_TIME = 0.02       # s: ... for this long
+# The mean speed over the window, not each sample's: at the stop the speed estimate's noise
+# (about 2 mm/s rms) would hold a per-sample test off for up to a second
+STALL_SPEED = 2e-3      # m/s: a mean speed below this ...
+STALL_TIME = 0.02       # s: ... over this window counts as stalled
 LEAD_MAX = 5e-3         # m: the reference runs at most this far beyond the estimate
 PUSHING = 2e-3          # m: reference beyond the estimate by this: pushing on the stop
 
@@ -45,7 +48,7 @@ class Homing:
         self.n_still = int(round(STALL_TIME / T_s))
         self.n_max = int(round(startup.homing_timeout / T_s))
         self.x_ref = None
-        self.still = 0
+        self.window = collections.deque(maxlen=self.n_still + 1)   # x_hat while pushing
         self.samples = 0
         self.active = True
         self.ok = False
@@ -60,14 +63,21 @@ class Homing:
         # the reference runs ahead at homing_speed, at most LEAD_MAX beyond the estimate
         self.x_ref = max(self.x_ref - self.cfg.homing_speed * self.T_s, x_hat - LEAD_MAX)
         out = self.core.step(i_ab, theta_e, v_hat, x_hat, self.x_ref)
-        pushing = self.x_ref < x_hat - PUSHING
-        self.still = self.still + 1 if (pushing and abs(v_hat) < STALL_SPEED) else 0
-        if self.still >= self.n_still:
+        if self.x_ref < x_hat - PUSHING:
+            self.window.append(x_hat)
+        else:
+            self.window.clear()
+        if self.stalled():
             n = round((x_hat - self.model.x_min) / self.model.pole_period)
             self.finish(True, '', -n * self.model.pole_period)
         elif self.samples >= self.n_max:
             self.finish(False, f'homing: no stall within {self.cfg.homing_timeout} s')
         return out
+
+    def stalled(self) -> bool:
+        """Pushing for the whole window, and moved less than STALL_SPEED * STALL_TIME."""
+        return (len(self.window) == self.window.maxlen
+                and abs(self.window[-1] - self.window[0]) < STALL_SPEED * STALL_TIME)
 
     def finish(self, ok: bool, reason: str, shift: float = 0.0) -> None:
         self.active, self.ok, self.reason, self.shift = False, ok, reason, shift

@@ -17,9 +17,13 @@ from graph_helpers import Probe, start_node, stop
 
 pytestmark = pytest.mark.graph
 
+NEAR_STOP = 0.0069   # m: a start 6.9 mm above the lower end stop
+
 
 def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
-    cfg = load_scenario(resolve_scenario('l_e2_startup'), {'run': {'duration': 0.05}})
+    # x0 near the stop keeps the homing short: the graph runs ~30 samples/s on a busy machine
+    cfg = load_scenario(resolve_scenario('l_e2_startup'), {'run': {'duration': 0.05,
+                                                                   'x0': NEAR_STOP}})
     summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     local = run_in_process(cfg)
@@ -33,11 +37,14 @@ def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
 
 def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     """L-redetect: the estimator holds the lost sample, the detector claims the inverter."""
-    cfg = load_scenario(resolve_scenario('l_redetect'))
+    # shortened as above (8.6k samples instead of 20k): hold at the start, upset, re-detect
+    cfg = load_scenario(resolve_scenario('l_redetect'), {
+        'run': {'x0': NEAR_STOP, 'upset_at': 0.12, 'duration': 0.4},
+        'reference': {'positions': [NEAR_STOP, NEAR_STOP]}})
     summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     local = run_in_process(cfg)
-    assert local.redetections[-1][1].ok
+    assert [d.ok for _, d in local.redetections] == [False, False, True]
     graph = read_trace(tmp_path / 'bag')
     assert graph.start_up_samples == local.start_up_samples
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
@@ -56,7 +63,7 @@ def test_dc_alignment_through_the_graph_equals_in_process(tmp_path, domain_id):
     assert summary['startup']['ok'] and summary['startup']['method'] == 'dc_alignment'
     local = run_in_process(cfg)
     graph = read_trace(tmp_path / 'bag')
-    assert graph.start_up_samples == local.start_up_samples == round(0.2 / cfg.inverter.T_s)
+    assert (graph.start_up_samples, local.start_up_samples) == (round(0.2 / cfg.inverter.T_s),) * 2
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
     # the detector's loop node holds the authority: the inverter checks the publishing node
     assert _owners(tmp_path / 'bag') == ['position_controller',
