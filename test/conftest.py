@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from motor_drive.core.config import load_yaml
-from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.motors import motor_params
+from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
 
 # Loopback-only discovery for every process a test starts (ROS_SETUP.md, mandatory here).
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -23,8 +24,7 @@ _DOMAINS = itertools.cycle(range(60 + os.getpid() % 10, 100, 1))
 @pytest.fixture
 def etel() -> LinearPmsmParams:
     """The ETEL ILD 06-030 of Persson Table 6.1, loaded from config/motors/."""
-    data = load_yaml(CONFIG / 'motors' / 'etel_ild06_030.yaml')['motor']
-    return LinearPmsmParams(**data)
+    return motor_params(load_yaml(CONFIG / 'motors' / 'etel_ild06_030.yaml')['motor'])
 
 
 @pytest.fixture

@@ -2,6 +2,7 @@
 # (p. 122). SI units. Pole period 32 mm (§6.2): theta_e = 2 pi x / 0.032.
 # Travel (end stops) is not given in the thesis; its strokes span 30-140 mm.
 motor:
+  kind: linear_pmsm
   name: ETEL ILD 06-030
   R: 4.43          # ohm, phase resistance
   L: 1.0e-3        # H, phase inductance (Table 2.2 implies 1.008e-3; Table 6.1 prints 0.0010)

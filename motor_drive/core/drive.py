@@ -15,7 +15,7 @@ from motor_drive.core.ekf import EkfConfig, make_ekf
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.homing import Homing
 from motor_drive.core.inverter import inverter_voltage_error
-from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
 from motor_drive.core.lock_monitor import LockMonitor, LockMonitorConfig
 from motor_drive.core.plant import MeasurementSample
 from motor_drive.core.transforms import inverse_clarke

@@ -20,7 +20,7 @@ import numpy as np
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.motors.stator_frame import MotorParams
 from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['EkfConfig', 'process_noise', 'initial_covariance', 'jacobian', 'predict_state',
@@ -108,9 +108,19 @@ def initial_covariance(cfg: EkfConfig, T_s: float, position_std: float = 0.0,
     return np.diag(p0)
 
 
-def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float, zoh: bool = False) -> list:
+def _torque(mp, i_a: float, i_b: float, v: float, theta: float, s: float, c: float,
+            F: float) -> float:
+    """J d speed/dt of the shared model (motors.stator_frame): (6.9)/(6.21), (7.3)."""
+    torque = mp.force_constant * (i_b * c - i_a * s) - mp.K_f * v - F
+    K_C, h, phi = mp.detent
+    if K_C:
+        torque -= K_C * math.sin(h * theta + phi)        # Persson (7.3): cogging
+    return torque
+
+
+def predict_state(x, u_ab, mp: MotorParams, T_s: float, zoh: bool = False) -> list:
     """
-    Return x + T_s (g(x) + B u), Persson (4.18) with (6.9) and (6.21).
+    Return x + T_s (g(x) + B u), Persson (4.18) with (6.9) and (6.21), or (7.1)-(7.5).
 
     With ``zoh`` the two current states use the exact solution over the sample instead:
     i+ = a i + (1 - a)/R (u + e), a = exp(-T_s R/L), with the EMF e at the mid-sample
@@ -119,10 +129,11 @@ def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float, zoh: bool = False) 
     at 2 m/s); together they are most of the L-S2 error (README).
     """
     i_a, i_b, v, xp, F = x[0], x[1], x[2], x[3], x[4]
-    s = math.sin(mp.p * xp)
-    c = math.cos(mp.p * xp)
+    theta = mp.p * xp
+    s = math.sin(theta)
+    c = math.cos(theta)
     L = mp.L
-    dv = T_s * (1.5 * mp.K_m * (i_b * c - i_a * s) - mp.K_f * v - F) / mp.m
+    dv = T_s * _torque(mp, i_a, i_b, v, theta, s, c, F) / mp.inertia
     if len(x) == 6:            # resistance state, a random walk: R+ = R
         R = x[5]
         return [i_a + T_s * (u_ab[0] - R * i_a + mp.K_m * v * s) / L,
@@ -142,7 +153,7 @@ def predict_state(x, u_ab, mp: LinearPmsmParams, T_s: float, zoh: bool = False) 
             F]
 
 
-def transition(x, mp: LinearPmsmParams, T_s: float, zoh: bool = False) -> list:
+def transition(x, mp: MotorParams, T_s: float, zoh: bool = False) -> list:
     """Return A_k = I + T_s grad g (4.18); with ``zoh`` the current rows of that map."""
     G = jacobian(x, mp)
     n = len(G)
@@ -160,20 +171,27 @@ def transition(x, mp: LinearPmsmParams, T_s: float, zoh: bool = False) -> list:
     return A
 
 
-def jacobian(x, mp: LinearPmsmParams) -> list:
+def jacobian(x, mp: MotorParams) -> list:
     """
-    Return grad g of (6.9) + (6.21), Persson (6.15) with sin(p x_p) [erratum]: 5 rows, or 6
-    with the resistance state x[5] (d(di/dt)/dR = -i/L).
+    Return grad g of (6.9) + (6.21), Persson (6.15) with sin(p x_p) [erratum], or of
+    (7.1)-(7.5) + load, (7.9) as corrected in digest §10.3 (the cogging derivative
+    -h p K_C cos(h theta_e + phi)/J); 5 rows, or 6 with the resistance state x[5]
+    (d(di/dt)/dR = -i/L).
     """
     i_a, i_b, v, xp = x[0], x[1], x[2], x[3]
-    s = math.sin(mp.p * xp)
-    c = math.cos(mp.p * xp)
-    L, p, K_m, m = mp.L, mp.p, mp.K_m, mp.m
-    a = 1.5 * K_m / m
+    theta = mp.p * xp
+    s = math.sin(theta)
+    c = math.cos(theta)
+    L, p, K_m, m = mp.L, mp.p, mp.K_m, mp.inertia
+    a = mp.force_constant / m
     R = x[5] if len(x) == 6 else mp.R
+    g23 = a * p * (-i_b * s - i_a * c)
+    K_C, h, phi = mp.detent
+    if K_C:
+        g23 -= h * p * K_C * math.cos(h * theta + phi) / m
     G = [[-R / L, 0.0, K_m * s / L, p * K_m * v * c / L, 0.0],
          [0.0, -R / L, -K_m * c / L, p * K_m * v * s / L, 0.0],
-         [-a * s, a * c, -mp.K_f / m, a * p * (-i_b * s - i_a * c), -1.0 / m],
+         [-a * s, a * c, -mp.K_f / m, g23, -1.0 / m],
          [0.0, 0.0, 1.0, 0.0, 0.0],
          [0.0, 0.0, 0.0, 0.0, 0.0]]
     if len(x) == 6:
@@ -186,7 +204,7 @@ def jacobian(x, mp: LinearPmsmParams) -> list:
 class _EkfBase:
     """State and read-outs common to both implementations."""
 
-    def __init__(self, mp: LinearPmsmParams, cfg: EkfConfig, T_s: float) -> None:
+    def __init__(self, mp: MotorParams, cfg: EkfConfig, T_s: float) -> None:
         self.mp = mp
         self.cfg = cfg
         self.T_s = T_s

@@ -15,7 +15,7 @@ from motor_drive.core.inverter import (CurrentSensorConfig, inverter_voltage_err
                                        InverterConfig, limit_voltage, quantise)
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.motor_instance import force_ripple, PlantConfig, WindingThermal
-from motor_drive.core.motor_model import MotorModel
+from motor_drive.core.motors.stator_frame import MotorModel
 from motor_drive.core.transforms import clarke, inverse_clarke, wrap_angle
 
 __all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step', 'MAM_REST_SPEED']

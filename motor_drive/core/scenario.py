@@ -17,7 +17,8 @@ from motor_drive.core.drive import DriveController, DriveEstimator, STATUS_TRACK
 from motor_drive.core.ekf import EkfConfig
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
-from motor_drive.core.linear_pmsm import LinearPmsm, LinearPmsmParams
+from motor_drive.core.motors import motor_params, plant_motor
+from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.lock_monitor import LockMonitorConfig
 from motor_drive.core.motor_instance import PlantConfig
@@ -110,13 +111,13 @@ class DriveConfig:
     def drive_model(self) -> LinearPmsmParams:
         """The motor as the EKF and the controller believe it (with the model error)."""
         e = self.model_error
-        return self.motor.scaled(L=e.L, R=e.R, K_m=e.K_m, K_f=e.K_f, m=e.m)
+        return self.motor.scaled(L=e.L, R=e.R, K_m=e.K_m, K_f=e.K_f, inertia=e.m)
 
     @property
     def true_motor(self) -> LinearPmsmParams:
         """The plant's motor instance: the nominal data times ``plant``'s factors."""
         p = self.plant
-        return self.motor.scaled(L=p.L, R=p.R, K_m=p.K_m, K_f=p.K_f, m=p.m)
+        return self.motor.scaled(L=p.L, R=p.R, K_m=p.K_m, K_f=p.K_f, inertia=p.m)
 
     @property
     def drive_T_s(self) -> float:
@@ -173,7 +174,10 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
     for key, value in (overrides or {}).items():
         data = _merge(data, {key: unflatten(value)})
     try:
-        return from_dict(DriveConfig, data, base=DriveConfig())
+        # the motor's kind picks its parameter set (motors.MOTOR_KINDS)
+        motor = motor_params(data.pop('motor', {}))
+        return from_dict(DriveConfig, data, base=dataclasses.replace(DriveConfig(),
+                                                                     motor=motor))
     except ConfigError as exc:
         raise ConfigError(f'{path}: {exc}') from None
 
@@ -198,7 +202,7 @@ def drive_controller(cfg: DriveConfig) -> DriveController:
 def build_blocks(cfg: DriveConfig):
     """Return (plant, estimator, controller, reference) for a run, fresh and seeded."""
     rng = np.random.default_rng(cfg.run.seed)
-    plant = SimulatedPlant(LinearPmsm(cfg.true_motor), cfg.inverter, cfg.sensor, cfg.load,
+    plant = SimulatedPlant(plant_motor(cfg.true_motor), cfg.inverter, cfg.sensor, cfg.load,
                            cfg.run.x0, rng, cfg.plant)
     return plant, drive_estimator(cfg), drive_controller(cfg), make_profile(cfg.reference)
 

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from motor_drive.core.ekf import EkfConfig, FastEkf, FilterpyEkf
-from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.tools.scenarios import resolve_scenario
 

@@ -106,15 +106,15 @@ def smam2(cfg: MamPhysicsConfig, period: float, freqs, i_hat: float) -> list:
 def dc_alignment_runs(runs: int, seed: int) -> dict:
     """DC alignment from uniformly random starts (Coulomb friction 0.5 N, noise on)."""
     from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
-    from motor_drive.core.linear_pmsm import LinearPmsm, LinearPmsmParams
+    from motor_drive.core.motors import motor_params, plant_motor
     from motor_drive.core.loads import LoadConfig
     from motor_drive.core.plant import SimulatedPlant
-    mp = LinearPmsmParams(**load_yaml(config_dir() / 'motors' / MOTOR)['motor'])
+    mp = motor_params(load_yaml(config_dir() / 'motors' / MOTOR)['motor'])
     rng = np.random.default_rng(seed)
     err, travel = [], []
     for i in range(runs):
         print(f'\r  dc-align run {i + 1}/{runs}', end='', file=sys.stderr, flush=True)
-        plant = SimulatedPlant(LinearPmsm(mp), InverterConfig(), CurrentSensorConfig(),
+        plant = SimulatedPlant(plant_motor(mp), InverterConfig(), CurrentSensorConfig(),
                                LoadConfig(coulomb=0.5), float(rng.uniform(0.03, 0.17)), rng)
         r = align(plant, DcAlignmentConfig(), mp)
         d = (mp.p * plant.x[3] - r.theta_e + math.pi) % (2 * math.pi) - math.pi

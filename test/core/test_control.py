@@ -12,7 +12,7 @@ from motor_drive.core.control.position import ControllerConfig, PositionControll
 
 def test_lq_reproduces_persson_gains(etel):
     """Q1 = diag(62.1, 2.42e5), Q2 = 1 give K_q = [11, 492], K_r = 492 (6.47)."""
-    A, B, M = position_plant(etel.K_m, etel.K_f, etel.m)
+    A, B, M = position_plant(etel)
     K_q, K_r = lq_gains(A, B, M, np.diag([62.1, 2.42e5]), [[1.0]])
     np.testing.assert_allclose(K_q, [11.0, 492.0], atol=0.5)     # thesis prints integers
     np.testing.assert_allclose(K_r, 492.0, atol=0.5)
@@ -20,7 +20,7 @@ def test_lq_reproduces_persson_gains(etel):
 
 def test_lq_gain_agrees_with_pole_placement(etel):
     """An independent design (scipy place_poles at the LQ poles) gives the same K_q."""
-    A, B, M = position_plant(etel.K_m, etel.K_f, etel.m)
+    A, B, M = position_plant(etel)
     Q1 = np.diag([62.1, 2.42e5])
     K_q, _ = lq_gains(A, B, M, Q1, [[1.0]])
     poles = np.linalg.eigvals(A - B @ K_q[None, :])
@@ -32,7 +32,7 @@ def test_lq_gain_agrees_with_pole_placement(etel):
 
 def test_static_gain_is_one(etel):
     """K_r = (M (B K_q - A)^-1 B)^-1 gives x = r in steady state (3.41)."""
-    A, B, M = position_plant(etel.K_m, etel.K_f, etel.m)
+    A, B, M = position_plant(etel)
     K_q, K_r = lq_gains(A, B, M, np.diag([62.1, 2.42e5]), [[1.0]])
     x_ss = np.linalg.solve(A - B @ K_q[None, :], -B * K_r).ravel()
     np.testing.assert_allclose(x_ss[1], 1.0, rtol=1e-12)

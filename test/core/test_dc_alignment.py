@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
-from motor_drive.core.linear_pmsm import LinearPmsm
+from motor_drive.core.motors.linear_pmsm import LinearPmsm
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig

@@ -11,7 +11,7 @@ import pytest
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
-from motor_drive.core.linear_pmsm import LinearPmsm
+from motor_drive.core.motors.linear_pmsm import LinearPmsm
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.motor_instance import PlantConfig, ThermalConfig, WindingThermal
 from motor_drive.core.plant import SimulatedPlant

@@ -6,7 +6,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
-from motor_drive.core.linear_pmsm import derivatives, LinearPmsm
+from motor_drive.core.motors.linear_pmsm import LinearPmsm
+from motor_drive.core.motors.stator_frame import derivatives
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.plant import SimulatedPlant
 
@@ -51,7 +52,7 @@ def test_coast_down_is_exponential(etel):
     t_end = n * InverterConfig().T_s
 
     def f(_t, y):
-        return derivatives(y[0], y[1], y[2], y[3], 0.0, 0.0, 0.0, etel)
+        return derivatives(y, (0.0, 0.0), 0.0, etel)
     ref = solve_ivp(f, (0, t_end), [0.0, 0.0, 0.5, 0.05], rtol=1e-11, atol=1e-12)
     np.testing.assert_allclose(plant.x, ref.y[:, -1], atol=1e-7)
 
@@ -82,7 +83,7 @@ def test_rk4_matches_solve_ivp_under_voltage_and_load(etel):
         plant.advance()
 
     def f(_t, y):
-        return derivatives(*y, u[0], u[1], load.force(y[3], y[2]), etel)
+        return derivatives(y, u, load.force(y[3], y[2]), etel)
     ref = solve_ivp(f, (0, n * InverterConfig().T_s), x_start, rtol=1e-11, atol=1e-13)
     np.testing.assert_allclose(plant.x, ref.y[:, -1], atol=1e-6)
 
@@ -93,7 +94,7 @@ def test_force_is_three_halves_K_m_i_q(etel):
         theta = etel.p * x_p
         i_q = 2.0
         i_a, i_b = -i_q * math.sin(theta), i_q * math.cos(theta)
-        dv = derivatives(i_a, i_b, 0.0, x_p, 0.0, 0.0, 0.0, etel)[2]
+        dv = derivatives((i_a, i_b, 0.0, x_p), (0.0, 0.0), 0.0, etel)[2]
         np.testing.assert_allclose(dv, 1.5 * etel.K_m * i_q / etel.m, rtol=1e-12)
 
 

@@ -2,7 +2,8 @@
 LQ state-feedback design, Persson (3.38)-(3.41), for the position loop of §6.5.2.
 
 With force control the position plant is x = [v_p, x_p], u = i_q_ref, z = x_p:
-dv/dt = (3 K_m / 2m) i_q - (K_f/m) v, dx/dt = v (Persson (6.43)).
+dv/dt = (3 K_m / 2m) i_q - (K_f/m) v, dx/dt = v (Persson (6.43)); for any motor, the force
+(or torque) constant k_F K_m over the inertia.
 """
 
 import numpy as np
@@ -11,10 +12,11 @@ import scipy.linalg
 __all__ = ['lq_gains', 'position_plant']
 
 
-def position_plant(K_m: float, K_f: float, m: float) -> tuple:
-    """Return (A, B, M) of the force-controlled position loop, Persson (6.43)."""
-    A = np.array([[-K_f / m, 0.0], [1.0, 0.0]])
-    B = np.array([[1.5 * K_m / m], [0.0]])
+def position_plant(mp) -> tuple:
+    """Return (A, B, M) of the force-controlled position loop of MotorParams, Persson (6.43)."""
+    m = mp.inertia
+    A = np.array([[-mp.K_f / m, 0.0], [1.0, 0.0]])
+    B = np.array([[mp.force_constant / m], [0.0]])
     M = np.array([[0.0, 1.0]])
     return A, B, M
 

@@ -12,7 +12,7 @@ from motor_drive.core.control.lq import lq_gains, position_plant
 from motor_drive.core.control.pi import PiController
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import limit_voltage
-from motor_drive.core.linear_pmsm import LinearPmsmParams
+from motor_drive.core.motors.stator_frame import MotorParams
 from motor_drive.core.transforms import inverse_park, park
 
 __all__ = ['ControllerConfig', 'ControlOutput', 'PositionController']
@@ -74,7 +74,7 @@ class PositionController:
 
     Parameters
     ----------
-    model : LinearPmsmParams
+    model : MotorParams
         The controller's model of the motor (may differ from the plant: Table 6.2 sweeps).
     cfg : ControllerConfig
     T_s : float
@@ -84,12 +84,12 @@ class PositionController:
 
     """
 
-    def __init__(self, model: LinearPmsmParams, cfg: ControllerConfig, T_s: float,
+    def __init__(self, model: MotorParams, cfg: ControllerConfig, T_s: float,
                  u_max: float) -> None:
         self.model = model
         self.cfg = cfg
         self.u_max = u_max
-        A, B, M = position_plant(model.K_m, model.K_f, model.m)
+        A, B, M = position_plant(model)
         K_q, self.K_r = lq_gains(A, B, M, [[cfg.Q1[0], 0.0], [0.0, cfg.Q1[1]]], [[cfg.Q2]])
         self.K_q = (float(K_q[0]), float(K_q[1]))
         w = cfg.current_bandwidth

@@ -1,0 +1,14 @@
+# Sonceboz 6600-20 two-phase hybrid stepper, Persson 2005 Table 7.1 (p. 164). SI units,
+# position = rotor angle (rad). 50 pole pairs (200 steps/rev): theta_e = 50 theta_m.
+# Bus 40 V, T_s = 40 us (§7.2). The cogging phase is not given (digest §10.19): 0 assumed.
+motor:
+  kind: hybrid_stepper
+  name: Sonceboz 6600-20
+  R: 0.50          # ohm, phase resistance (manufacturer, verified)
+  L: 1.26e-3       # H, phase inductance (manufacturer, verified)
+  K_m: 0.099       # V s/rad = N m/A, torque constant (no 3/2: two phases)
+  K_f: 32.0e-5     # N m s/rad, viscous friction (GBOS; printed "Ns/rad")
+  K_C: 0.035       # N m, cogging amplitude, sin(4 theta_e + phi) (GBOS)
+  cogging_phase: 0.0   # rad, not given
+  J: 3.0e-5        # kg m^2 (which test configuration is not stated)
+  pole_pairs: 50

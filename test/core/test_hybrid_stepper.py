@@ -1,0 +1,153 @@
+"""The hybrid stepper, Persson (7.1)-(7.5) and Table 7.1, on the shared core (issue 9)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from motor_drive.core.config import load_yaml
+from motor_drive.core.ekf import EkfConfig, jacobian, make_ekf, predict_state
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.motors import motor_params
+from motor_drive.core.motors.hybrid_stepper import HybridStepperParams
+from motor_drive.core.motors.stator_frame import derivatives
+
+from conftest import CONFIG
+
+# Persson §7.4.2: hand-tuned R1 over (i_a, i_b, Omega, theta_m, tau_L) and R2
+HSM_EKF = EkfConfig(R1=(15.0, 15.0, 1e-4, 1e-5, 1e-6), R2=(0.05, 0.05))
+T_S = 40e-6
+
+
+@pytest.fixture
+def hsm() -> HybridStepperParams:
+    return motor_params(load_yaml(CONFIG / 'motors' / 'sonceboz_6600_20.yaml')['motor'])
+
+
+def test_the_motor_file_is_table_7_1(hsm):
+    assert (hsm.R, hsm.L, hsm.K_m, hsm.K_f, hsm.K_C, hsm.J) == (0.5, 1.26e-3, 0.099, 32e-5,
+                                                                 0.035, 3.0e-5)
+    assert hsm.pole_pairs == 50 and hsm.phases == 2 and hsm.position_unit == 'rad'
+    # 200 full steps per revolution: one electrical period is 4 steps of 1.8 deg
+    assert math.degrees(hsm.pole_period) == pytest.approx(4 * 1.8)
+
+
+def test_a_linear_only_key_in_an_hsm_file_is_refused(hsm):
+    with pytest.raises(ConfigError, match=r'motor\.m: unknown key'):
+        motor_params({'kind': 'hybrid_stepper', 'm': 0.768})
+    with pytest.raises(ConfigError, match=r"motor\.kind = 'stepper'"):
+        motor_params({'kind': 'stepper'})
+
+
+def test_torque_is_K_m_i_q_without_three_halves(hsm):
+    """(7.3) with K_C = 0: J dOmega/dt = K_m i_q at any rotor angle (two phases, no 3/2)."""
+    mp = hsm.scaled(K_C=0.0)
+    for theta_m in (0.0, 0.01, 0.05):
+        th = mp.p * theta_m
+        i_q = 2.0
+        x = (-i_q * math.sin(th), i_q * math.cos(th), 0.0, theta_m)
+        assert derivatives(x, (0.0, 0.0), 0.0, mp)[2] == pytest.approx(mp.K_m * i_q / mp.J,
+                                                                        rel=1e-12)
+
+
+def test_cogging_has_four_detents_per_electrical_period(hsm):
+    """No current: the torque is -K_C sin(4 theta_e + phi), zero at 4 stable detents."""
+    thetas = np.linspace(0.0, hsm.pole_period, 2001)[:-1]
+    tau = np.array([derivatives((0.0, 0.0, 0.0, t), (0.0, 0.0), 0.0, hsm)[2] * hsm.J
+                    for t in thetas])
+    np.testing.assert_allclose(tau.max(), hsm.K_C, rtol=1e-5)
+    stable = np.flatnonzero((tau[:-1] > 0) & (tau[1:] <= 0))    # restoring zero crossings
+    assert len(stable) + (tau[-1] > 0 and tau[0] <= 0) == 4
+
+
+def test_energy_balance_over_a_driven_run(hsm):
+    """
+    Electrical energy in = copper loss + friction loss + kinetic + magnetic + cogging
+    potential energy gained, for the full model under a rotating voltage (integrated with
+    scipy, the balance from the equations' physics, not from the code's terms).
+    """
+    w_e = 2 * math.pi * 200.0            # 200 Hz electrical: 240 rpm open loop
+
+    def u(t):
+        return (4.0 * math.cos(w_e * t), 4.0 * math.sin(w_e * t))
+
+    def f(t, y):
+        d = derivatives(y[:4], u(t), 0.0, hsm)
+        ua, ub = u(t)
+        p_in = ua * y[0] + ub * y[1]
+        p_cu = hsm.R * (y[0] ** 2 + y[1] ** 2)
+        p_fr = hsm.K_f * y[2] ** 2
+        return [*d, p_in, p_cu, p_fr]
+
+    sol = solve_ivp(f, (0.0, 0.05), [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], rtol=1e-10,
+                    atol=1e-12)
+    i_a, i_b, w, th, e_in, e_cu, e_fr = sol.y[:, -1]
+    e_kin = 0.5 * hsm.J * w ** 2
+    e_mag = 0.5 * hsm.L * (i_a ** 2 + i_b ** 2)
+    # the cogging torque -K_C sin(4 p theta + phi) is -dV/dtheta of V = -K_C cos(.)/(4 p)
+    h = 4 * hsm.p
+    e_cog = -hsm.K_C / h * (math.cos(h * th) - math.cos(0.0))
+    assert abs(w) > 1.0                  # it turned
+    np.testing.assert_allclose(e_in, e_cu + e_fr + e_kin + e_mag + e_cog, rtol=1e-6)
+
+
+def test_jacobian_is_the_derivative_of_the_prediction(hsm):
+    """(7.9) as corrected (digest §10.3) against central differences of (7.1)-(7.5)."""
+    x = [1.3, -0.7, 80.0, 0.0123, 0.05]
+    u = (3.0, -2.0)
+    G = np.array(jacobian(x, hsm))
+    def g(y):          # (x+ - x)/T_s - B u = g(x), from the Euler prediction
+        return (np.array(predict_state(y, u, hsm, T_S)) - np.array(y)) / T_S
+
+    num = np.zeros((5, 5))
+    for j in range(5):
+        dx = 1e-7 * max(1.0, abs(x[j]))
+        hi, lo = list(x), list(x)
+        hi[j] += dx
+        lo[j] -= dx
+        num[:, j] = (g(hi) - g(lo)) / (2 * dx)
+    np.testing.assert_allclose(G[:4], num[:4], rtol=1e-6, atol=1e-6)
+    # the cogging term the printed (7.9) gets wrong: -(200 K_C / J) cos(200 theta_m + phi)
+    no_cog = np.array(jacobian(x, hsm.scaled(K_C=0.0)))
+    assert G[2, 3] - no_cog[2, 3] == pytest.approx(
+        -200 * hsm.K_C / hsm.J * math.cos(200 * x[3]), rel=1e-9)
+
+
+def _open_loop_run(mp, rpm, seconds, theta0, seed=3):
+    """The stepper run open loop (a rotating 6 V vector) and the EKF started at theta0."""
+    from motor_drive.core.motors import plant_motor
+    from motor_drive.core.plant import rk4_step
+    rng = np.random.default_rng(seed)
+    model = plant_motor(mp)
+    ekf = make_ekf(mp, HSM_EKF, T_S, theta0)
+    x = [0.0, 0.0, 0.0, 0.0]
+    w_e = rpm / 60.0 * 2 * math.pi * mp.pole_pairs
+    errs, speeds = [], []
+    for k in range(int(seconds / T_S)):
+        # ramp the frequency over the first 0.1 s so the rotor pulls in
+        t = k * T_S
+        phase = w_e * (t * t / 0.2 if t < 0.1 else t - 0.05)
+        u = (6.0 * math.cos(phase), 6.0 * math.sin(phase))
+        i_meas = (x[0] + 0.01 * rng.standard_normal(), x[1] + 0.01 * rng.standard_normal())
+        ekf.update(i_meas)
+        xh = ekf.x_list()
+        errs.append(math.remainder(mp.p * (xh[3] - x[3]), 2 * math.pi))
+        speeds.append((xh[2], x[2]))
+        ekf.predict(u)
+        for _ in range(4):
+            x = rk4_step(model, x, u, lambda _p, _v: 0.0, T_S / 4)
+    return np.array(errs), np.array(speeds)
+
+
+def test_ekf_follows_an_open_loop_stepper(hsm):
+    """
+    Persson's HSM EKF (§7.4, hand-tuned R1/R2) on a stepper run open loop at 150 rpm: the
+    speed is the synchronous one, 2 pi f_e / 50 (closed form), and the estimate follows
+    within a few electrical degrees, started 30 deg el off (§6.2 H1 tolerates 45).
+    """
+    errs, speeds = _open_loop_run(hsm, 150.0, 0.3, math.radians(30.0) / hsm.p)
+    last = slice(-2500, None)                             # the last 0.1 s
+    np.testing.assert_allclose(speeds[last, 1].mean(), 150.0 / 60 * 2 * math.pi, rtol=1e-4)
+    np.testing.assert_allclose(speeds[last, 0].mean(), speeds[last, 1].mean(), rtol=0.01)
+    assert np.degrees(np.abs(errs[last])).max() < 5.0
