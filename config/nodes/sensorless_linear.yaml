@@ -39,6 +39,11 @@
       viscous: 0.0
       coulomb: 0.0
       coulomb_v_eps: 0.001
+      step_time: -1.0
+      step_peak: 0.0
+      step_level: 0.0
+      step_rise: 0.0005
+      step_decay: 0.001
     ekf:
       R1:
       - 10.0
@@ -75,6 +80,15 @@
       hold_window: 0.002
       feedback: estimate
       load_feedforward: false
+      design: lq_position
+      speed:
+        current_kp: 20.0
+        current_ki: 0.04
+        speed_kp: 0.005
+        speed_ki: 8.0e-06
+        current_freeze: 2.0
+        speed_freeze: 10000.0
+        psi: 0.0
     reference:
       kind: multi_step
       positions:

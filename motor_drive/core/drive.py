@@ -11,14 +11,14 @@ import dataclasses
 import math
 
 from motor_drive.core.control.position import ControllerConfig, PositionController
+from motor_drive.core.control.speed import SpeedController
 from motor_drive.core.ekf import EkfConfig, make_ekf
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.homing import Homing
-from motor_drive.core.inverter import inverter_voltage_error
-from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
+from motor_drive.core.inverter import inverter_voltage_error, phase_currents
+from motor_drive.core.motors.stator_frame import MotorParams
 from motor_drive.core.lock_monitor import LockMonitor, LockMonitorConfig
 from motor_drive.core.plant import MeasurementSample
-from motor_drive.core.transforms import inverse_clarke
 
 __all__ = ['EstimateSample', 'CommandSample', 'DriveEstimator', 'DriveController']
 
@@ -64,7 +64,7 @@ class CommandSample:
 class DriveEstimator:
     """EKF + lock monitor; ``step(measurement)`` returns the posterior of that sample."""
 
-    def __init__(self, model: LinearPmsmParams, ekf: EkfConfig, monitor: LockMonitorConfig,
+    def __init__(self, model: MotorParams, ekf: EkfConfig, monitor: LockMonitorConfig,
                  T_s: float, x0: float, x0_std: float = 0.0, homing: bool = False) -> None:
         self.model = model
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
@@ -110,7 +110,8 @@ class DriveEstimator:
         if cfg.inverter_drop and meas.output_enabled:
             # the drive's model of its own bridge, on the estimated (less noisy) currents
             x = self.ekf.x_list()
-            e = inverter_voltage_error(inverse_clarke(x[0], x[1]), cfg.inverter_drop,
+            e = inverter_voltage_error(phase_currents(x[0], x[1], self.model.phases),
+                                       cfg.inverter_drop,
                                        cfg.inverter_fade)
             u = (u[0] + e[0], u[1] + e[1])
         return u
@@ -145,11 +146,14 @@ class DriveController:
     axis (core.homing); the scenario's time starts at the sample after.
     """
 
-    def __init__(self, model: LinearPmsmParams, cfg: ControllerConfig, T_s: float,
+    def __init__(self, model: MotorParams, cfg: ControllerConfig, T_s: float,
                  u_max: float, homing=None, resume: bool = False) -> None:
         self.model = model
         self.cfg = cfg
-        self.core = PositionController(model, cfg, T_s, u_max)
+        if cfg.design == 'pi_speed':      # Persson §7.5: the reference is a speed
+            self.core = SpeedController(model, cfg.speed, cfg.i_max, T_s, u_max)
+        else:
+            self.core = PositionController(model, cfg, T_s, u_max)
         self.T_s, self.u_max = T_s, u_max
         self.homing_cfg = homing
         self.homings = []         # every homing move of the run: start-up, re-detections

@@ -1,18 +1,23 @@
 """
-Inverter and current measurement models, Persson §6.2.
+Inverter and current measurement models, Persson §6.2 and §7.2.
 
 The inverter applies the command of sample k over [k+1, k+2] (one sample of computation
 delay on the DSP) and saturates the phase voltage from the bus. The ADC samples in the
 middle of the PWM off period, so the output is limited to 95 % (Persson §6.2.3).
+
+Two power stages: a 3-phase bridge on a star winding (the linear motor: the voltage vector
+lies in the hexagon, used up to its inscribed circle u_dc/sqrt 3), and two H-bridges on
+the two windings of the HSM (each winding gets up to +-u_dc on its own: a square).
 """
 
 import dataclasses
 import math
 
 from motor_drive.core.config import check_fields, spec
+from motor_drive.core.transforms import clarke, inverse_clarke
 
 __all__ = ['InverterConfig', 'CurrentSensorConfig', 'limit_voltage', 'quantise',
-           'inverter_voltage_error']
+           'inverter_voltage_error', 'phase_currents', 'stator_currents']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,6 +42,10 @@ class InverterConfig:
     def u_max(self) -> float:
         """Largest |u_alpha_beta| (V): space-vector limit u_dc / sqrt 3 times the margin."""
         return self.voltage_margin * self.u_dc / math.sqrt(3.0)
+
+    def voltage_limit(self, phases: int) -> float:
+        """The limit for the motor's phases: the 3-phase circle or each H-bridge's +-u_dc."""
+        return self.u_max if phases == 3 else self.voltage_margin * self.u_dc
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,9 +74,13 @@ class CurrentSensorConfig:
         return 2.0 * self.adc_full_scale / (2 ** self.adc_bits)
 
 
-def limit_voltage(u_alpha: float, u_beta: float, u_max: float) -> tuple:
-    """Return the command scaled into the circle |u| <= u_max, and whether it was limited."""
-    mag = math.hypot(u_alpha, u_beta)
+def limit_voltage(u_alpha: float, u_beta: float, u_max: float, phases: int = 3) -> tuple:
+    """
+    Return the command scaled into the circle |u| <= u_max (3 phases) or the square
+    |u_a|, |u_b| <= u_max (two H-bridges), direction kept, and whether it was limited.
+    """
+    mag = (math.hypot(u_alpha, u_beta) if phases == 3
+           else max(abs(u_alpha), abs(u_beta)))
     if mag <= u_max:
         return u_alpha, u_beta, False
     k = u_max / mag
@@ -83,12 +96,26 @@ def quantise(value: float, step: float, full_scale: float) -> float:
 
 def inverter_voltage_error(i_abc: tuple, drop: float, i_fade: float) -> tuple:
     """
-    Return the alpha-beta voltage error of dead time and device drop for phase currents i_abc.
+    Return the alpha-beta voltage error of dead time and device drop for phase currents i_abc
+    (three phases, or the two windings a, b of an HSM).
 
     Each leg loses ``drop`` = u_dc t_d / T_s + V_device against its current's direction (the
     classic average dead-time model), faded by tanh(i / i_fade) near zero current. The full
     Clarke transform drops the common mode, which a star winding never sees
     (``transforms.clarke`` assumes a zero sum).
     """
+    if len(i_abc) == 2:
+        # an H-bridge per winding: both of its legs lose ``drop`` against the current
+        return tuple(-2.0 * drop * math.tanh(i / i_fade) for i in i_abc)
     a, b, c = (-drop * math.tanh(i / i_fade) for i in i_abc)
     return (2.0 * a - b - c) / 3.0, (b - c) / math.sqrt(3.0)
+
+
+def phase_currents(i_a: float, i_b: float, phases: int) -> tuple:
+    """Stator-frame currents to the phase currents the shunts see (3 via Clarke, or a, b)."""
+    return inverse_clarke(i_a, i_b) if phases == 3 else (i_a, i_b)
+
+
+def stator_currents(i_phase: tuple) -> tuple:
+    """The measured phase currents in the stator frame (alpha, beta or a, b)."""
+    return clarke(*i_phase) if len(i_phase) == 3 else tuple(i_phase)

@@ -1,4 +1,7 @@
-"""External load force on the axis: constant, position spring (L-E3), viscous, Coulomb."""
+"""
+External load on the axis (force, or torque on a rotary motor): constant, position spring
+(L-E3), viscous, Coulomb, and a load step in time (the DC-motor load of Persson H3).
+"""
 
 import dataclasses
 import math
@@ -26,9 +29,33 @@ class LoadConfig:
     viscous: float = dataclasses.field(default=0.0, metadata=spec('N s/m', ge=0.0, le=1e4))
     coulomb: float = dataclasses.field(default=0.0, metadata=spec('N', ge=0.0, le=1e4))
     coulomb_v_eps: float = dataclasses.field(default=1e-3, metadata=spec('m/s', gt=0.0, le=1.0))
+    # Persson §7.6.3 (H3): at 0.087 s the DC motor's load rises to a 0.45 N m peak in
+    # < 0.5 ms, then settles just below 0.3 N m; modelled as a linear rise to step_peak over
+    # step_rise, then an exponential approach to step_level with time constant step_decay
+    step_time: float = dataclasses.field(default=-1.0, metadata=spec(
+        's', ge=-1.0, le=1e4, doc='time of the load step; < 0: none'))
+    step_peak: float = dataclasses.field(default=0.0, metadata=spec('N or N m', ge=-1e4, le=1e4))
+    step_level: float = dataclasses.field(default=0.0, metadata=spec('N or N m', ge=-1e4, le=1e4))
+    step_rise: float = dataclasses.field(default=0.5e-3, metadata=spec('s', gt=0.0, le=10.0))
+    step_decay: float = dataclasses.field(default=1e-3, metadata=spec('s', gt=0.0, le=10.0))
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+    @property
+    def timed(self) -> bool:
+        """True if the load has a part in time (the step)."""
+        return self.step_time >= 0.0
+
+    def transient(self, t: float) -> float:
+        """The load step's part at plant time t (s, from power-on: the plant's sample 0)."""
+        dt = t - self.step_time
+        if self.step_time < 0.0 or dt < 0.0:
+            return 0.0
+        if dt < self.step_rise:
+            return self.step_peak * dt / self.step_rise
+        decay = math.exp(-(dt - self.step_rise) / self.step_decay)
+        return self.step_level + (self.step_peak - self.step_level) * decay
 
     def force(self, x_p: float, v_p: float) -> float:
         """Return F_L (N) at position x_p (m) and speed v_p (m/s)."""

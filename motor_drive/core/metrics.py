@@ -6,7 +6,8 @@ import numpy as np
 
 from motor_drive.core.transforms import inverse_clarke, wrap_angle
 
-__all__ = ['summarise', 'segment_final_errors', 'final_errors_by_reference', 'holding']
+__all__ = ['summarise', 'summarise_speed', 'segment_final_errors', 'final_errors_by_reference',
+           'holding']
 
 MOVING_SPEED = 0.01     # m/s: |v| above which the glider counts as moving
 
@@ -100,4 +101,58 @@ def summarise(trace, pole_period: float) -> dict:
                        ('resistance_estimate_end_ohm', 'R_hat')):
         if np.isfinite(trace[field][-1]):
             out[key] = float(trace[field][-1])
+    return out
+
+
+RPM = 60.0 / (2.0 * math.pi)      # rpm per rad/s
+
+
+def summarise_speed(trace, phases: int, load_time: float = -1.0) -> dict:
+    """
+    Metrics of a speed-controlled run (the HSM, Persson §7.6), speeds in rpm.
+
+    reach: the first time after the last reference step that the speed is within 2 % of
+    the step (H1: 20 rpm of 1000; H2: 1 rpm of 50). The last 20 ms give the final mean
+    error and the ripple (half peak-to-peak: cogging shows there). With a load step at
+    ``load_time``: the dip (lowest speed after it), the recovery (back within 2 % of the
+    reference for good) and the load estimate against the applied load at the end.
+    """
+    t, w, r = trace['t'], trace['v_true'] * RPM, trace['x_ref'] * RPM
+    ang_err = np.degrees(np.abs(wrap_angle(trace['theta_hat'] - trace['theta_true'])))
+    steps = np.flatnonzero(np.abs(np.diff(r)) > 1e-9)
+    k0 = steps[-1] + 1 if len(steps) else 0
+    step = abs(r[k0] - (r[k0 - 1] if k0 else 0.0))
+    tol = 0.02 * step if step else 1.0
+    inside = np.flatnonzero(np.abs(w[k0:] - r[k0:]) <= tol)
+    last = t >= t[-1] - 0.02
+    i_ab = trace['i_ab_true']
+    i_ph = (np.abs(i_ab) if phases == 2
+            else np.abs(np.array(inverse_clarke(i_ab[:, 0], i_ab[:, 1]))).T)
+    out = {
+        'samples': int(len(t)),
+        'duration_s': float(t[-1] - t[0] + (t[1] - t[0])) if len(t) > 1 else 0.0,
+        'reference_final_rpm': float(r[-1]),
+        'reach_time_s': float(t[k0 + inside[0]] - t[k0]) if len(inside) else float('nan'),
+        'overshoot_rpm': float(max(np.max((w[k0:] - r[k0:]) * np.sign(r[k0] - (
+            r[k0 - 1] if k0 else 0.0))), 0.0)),
+        'final_speed_error_rpm': float(np.mean(w[last] - r[last])),
+        'speed_ripple_rpm': float(0.5 * np.ptp(w[last])),
+        'peak_speed_rpm': float(np.max(np.abs(w))),
+        'peak_current_a': float(np.max(i_ph)),
+        'i_d_max_after_20ms_a': float(np.max(np.abs(trace['i_dq'][t >= t[0] + 0.02, 0])))
+        if t[-1] >= t[0] + 0.02 else float('nan'),
+        'angle_error_rms_deg_el': float(np.sqrt(np.mean(ang_err ** 2))),
+        'angle_error_max_deg_el': float(np.max(ang_err)),
+        'lock_lost': bool(np.any(trace['status'] == 2) or np.any(ang_err > 90.0)),
+        'final_load_estimate_nm': float(np.mean(trace['x_hat'][last, 4])),
+        'final_load_true_nm': float(np.mean(trace['load_true'][last])),
+    }
+    if load_time >= 0.0:
+        after = t >= load_time
+        ref = r[after][0]
+        out['speed_dip_rpm'] = float(np.min(w[after]))
+        out['angle_error_max_after_load_deg_el'] = float(np.max(ang_err[after]))
+        outside = np.flatnonzero(np.abs(w[after] - ref) > 0.02 * abs(ref))
+        out['load_recovery_s'] = (float(t[after][outside[-1]] - load_time) if len(outside)
+                                  else 0.0)
     return out

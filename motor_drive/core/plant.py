@@ -12,11 +12,12 @@ import numpy as np
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import (CurrentSensorConfig, inverter_voltage_error,
-                                       InverterConfig, limit_voltage, quantise)
+                                       InverterConfig, limit_voltage, phase_currents, quantise,
+                                       stator_currents)
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.motor_instance import force_ripple, PlantConfig, WindingThermal
 from motor_drive.core.motors.stator_frame import MotorModel
-from motor_drive.core.transforms import clarke, inverse_clarke, wrap_angle
+from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step', 'MAM_REST_SPEED']
 
@@ -96,6 +97,8 @@ class SimulatedPlant:
         self.load = load
         self.rng = rng
         self.instance = instance
+        self.phases = model.params.phases
+        self.u_max = inverter.voltage_limit(self.phases)
         self.thermal = None
         if instance.thermal.enabled:
             self.thermal = WindingThermal(instance.thermal, model.params.R)
@@ -111,8 +114,8 @@ class SimulatedPlant:
 
     def measure(self) -> MeasurementSample:
         """Sample the currents (noise + ADC) and report the voltage held over [k, k+1]."""
-        i_abc = inverse_clarke(self.x[0], self.x[1])
-        noise = self.rng.standard_normal(3) * self.sensor.noise_std
+        i_abc = phase_currents(self.x[0], self.x[1], self.phases)
+        noise = self.rng.standard_normal(self.phases) * self.sensor.noise_std
         step, fs = self.sensor.lsb, self.sensor.adc_full_scale
         gain, offset = self.instance.current_gain, self.instance.current_offset
         i_abc = tuple(quantise(g * i + o + float(n), step, fs)
@@ -120,7 +123,7 @@ class SimulatedPlant:
         res = self.sensor.encoder_resolution
         pos = self.x[3] if res == 0.0 else math.floor(self.x[3] / res) * res
         return MeasurementSample(
-            k=self.k, t=self.k * self.inverter.T_s, i_abc=i_abc, i_ab=clarke(*i_abc),
+            k=self.k, t=self.k * self.inverter.T_s, i_abc=i_abc, i_ab=stator_currents(i_abc),
             u_ab=self._u_now, u_dc=self.inverter.u_dc, encoder_position=pos,
             encoder_velocity=self.x[2], output_enabled=self.enabled)
 
@@ -128,7 +131,8 @@ class SimulatedPlant:
         """Return the true state at sample k."""
         return TruthSample(k=self.k, i_ab=(self.x[0], self.x[1]), velocity=self.x[2],
                            position=self.x[3], theta_e=wrap_angle(self.model.theta_e(self.x[3])),
-                           load_force=self.force(self.x[3], self.x[2]),
+                           load_force=self.force(self.x[3], self.x[2])
+                           + self.load.transient(self.k * self.inverter.T_s),
                            winding_temperature=self.thermal.T if self.thermal else math.nan)
 
     def mam_measure(self, front_end, phase: str, f: float, i_hat: float, sign: int) -> float:
@@ -148,13 +152,19 @@ class SimulatedPlant:
             f += force_ripple(x_p, self.instance, self.model.params.pole_period)
         return f
 
+    def _with(self, transient: float):
+        def force(x_p, v_p):
+            return self.force(x_p, v_p) + transient
+        return force
+
     def apply(self, u_ab: tuple, enabled: bool) -> None:
         """Take the command of sample k; a disabled or non-finite command applies zero."""
         ok = enabled and all(math.isfinite(u) for u in u_ab)
         self.enabled = ok
         if not ok:
             u_ab = (0.0, 0.0)
-        u_a, u_b, self.voltage_limited = limit_voltage(u_ab[0], u_ab[1], self.inverter.u_max)
+        u_a, u_b, self.voltage_limited = limit_voltage(u_ab[0], u_ab[1], self.u_max,
+                                                       self.phases)
         self._u_next = (u_a, u_b)
         if not ok:
             self._u_now = (0.0, 0.0)   # safe state at once: no stale command is held
@@ -165,11 +175,15 @@ class SimulatedPlant:
         h = inv.T_s / inv.substeps
         x = self.x
         force = self.force if self._ripple else self.load.force
-        for _ in range(inv.substeps):
+        for j in range(inv.substeps):
+            if self.load.timed:       # held over the substep (T_s/4 = 10 us vs a 0.5 ms rise)
+                tr = self.load.transient(self.k * inv.T_s + j * h)
+                force = self._with(tr)
             u = self._u_now
             if self._inverter_drop and self.enabled:
                 # the error follows the current's sign: evaluated per substep, held over it
-                e = inverter_voltage_error(inverse_clarke(x[0], x[1]), self._inverter_drop,
+                e = inverter_voltage_error(phase_currents(x[0], x[1], self.phases),
+                                           self._inverter_drop,
                                            self.instance.dead_time_current)
                 u = (u[0] + e[0], u[1] + e[1])
             x = rk4_step(self.model, x, u, force, h)

@@ -1,4 +1,4 @@
-"""Position reference profiles: step, multiple steps (Persson L-E2) and trapezoid moves."""
+"""Reference profiles (positions, or speeds): step, multiple steps (Persson L-E2), trapezoid moves."""
 
 import dataclasses
 import math
@@ -24,7 +24,8 @@ class ReferenceConfig:
     kind: str = dataclasses.field(default='step', metadata=spec(
         choices=('step', 'multi_step', 'trapezoid')))
     positions: tuple[float, ...] = dataclasses.field(default=(0.03, 0.13), metadata=spec(
-        'm', ge=-100.0, le=100.0))
+        'm or rad; m/s or rad/s with controller.design pi_speed', ge=-1e5, le=1e5,
+        doc='the reference values (positions, or speeds for a speed loop)'))
     t_start: float = dataclasses.field(default=0.0, metadata=spec('s', ge=0.0, le=1e4))
     period: float = dataclasses.field(default=0.1, metadata=spec('s', gt=0.0, le=1e4))
     v_max: float = dataclasses.field(default=1.0, metadata=spec('m/s', gt=0.0, le=100.0))

@@ -102,10 +102,15 @@ class DriveConfig:
 
     def __post_init__(self) -> None:
         mp = self.motor
+        unit = mp.position_unit
         if not mp.x_min <= self.run.x0 <= mp.x_max:
-            raise ConfigError(f'run.x0 = {self.run.x0} m is outside the travel '
-                              f'{mp.x_min} .. {mp.x_max} m')
-        self.reference.check_travel(mp.x_min, mp.x_max)
+            raise ConfigError(f'run.x0 = {self.run.x0} {unit} is outside the travel '
+                              f'{mp.x_min} .. {mp.x_max} {unit}')
+        if self.controller.design == 'lq_position':
+            self.reference.check_travel(mp.x_min, mp.x_max)
+        elif self.startup.homing:
+            raise ConfigError(f'startup.homing needs controller.design = lq_position, not '
+                              f'{self.controller.design!r} (homing is a position move)')
 
     @property
     def drive_model(self) -> LinearPmsmParams:
@@ -118,6 +123,11 @@ class DriveConfig:
         """The plant's motor instance: the nominal data times ``plant``'s factors."""
         p = self.plant
         return self.motor.scaled(L=p.L, R=p.R, K_m=p.K_m, K_f=p.K_f, inertia=p.m)
+
+    @property
+    def u_max(self) -> float:
+        """The power stage's voltage limit for this motor's phases (V)."""
+        return self.inverter.voltage_limit(self.motor.phases)
 
     @property
     def drive_T_s(self) -> float:
@@ -194,7 +204,7 @@ def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
 
 def drive_controller(cfg: DriveConfig) -> DriveController:
     """The drive's controller for ``cfg``, with the start-up's homing move if configured."""
-    return DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s, cfg.inverter.u_max,
+    return DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s, cfg.u_max,
                            cfg.startup if cfg.startup.homing else None,
                            resume=cfg.startup.redetect)
 

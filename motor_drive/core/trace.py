@@ -32,7 +32,7 @@ class Trace:
         i = self.n
         d = self.data
         d['t'][i] = meas.t
-        d['i_abc_meas'][i] = meas.i_abc
+        d['i_abc_meas'][i, :len(meas.i_abc)] = meas.i_abc     # NaN in c for two phases
         d['u_ab'][i] = meas.u_ab
         d['x_true'][i] = truth.position
         d['v_true'][i] = truth.velocity

@@ -5,7 +5,7 @@ import pathlib
 
 import numpy as np
 
-from motor_drive.core.metrics import summarise
+from motor_drive.core.metrics import summarise, summarise_speed
 from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['write_report', 'format_report', 'startup_summary', 'format_startup']
@@ -18,6 +18,17 @@ KEYS = (('final_position_error_mm', 'final position error', 'mm'),
         ('peak_current_a', 'peak phase current', 'A'),
         ('peak_phase_voltage_v', 'peak phase voltage', 'V'),
         ('lock_lost', 'lock lost', ''),
+        ('reach_time_s', 'reference reached (within 2 % of the step)', 's'),
+        ('overshoot_rpm', 'overshoot', 'rpm'),
+        ('final_speed_error_rpm', 'final speed error (mean, last 20 ms)', 'rpm'),
+        ('speed_ripple_rpm', 'speed ripple (half peak-to-peak)', 'rpm'),
+        ('peak_speed_rpm', 'peak speed', 'rpm'),
+        ('i_d_max_after_20ms_a', 'largest |i_d| after 20 ms', 'A'),
+        ('speed_dip_rpm', 'speed dip after the load step', 'rpm'),
+        ('load_recovery_s', 'back within 2 % after the load step', 's'),
+        ('angle_error_max_after_load_deg_el', 'angle error max after the load step', 'deg el'),
+        ('final_load_estimate_nm', 'load estimate at the end', 'N m'),
+        ('final_load_true_nm', 'load applied at the end', 'N m'),
         ('winding_temperature_end_c', 'winding temperature at the end', 'degC'),
         ('resistance_estimate_end_ohm', 'resistance estimate at the end', 'ohm'))
 
@@ -54,17 +65,24 @@ def format_startup(su: dict) -> str:
             f'(true start {1e3 * su["true_x0_m"]:.2f} mm)')
 
 
-def plot(trace, path, title: str) -> None:
-    """Write the run's plot: position, angle error, currents, voltages, load."""
+def plot(trace, path, title: str, motor=None, speed: bool = False) -> None:
+    """Write the run's plot: position (or speed), angle error, currents, voltages, load."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     t = trace['t'] * 1e3
     fig, ax = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
-    ax[0].plot(t, trace['x_ref'] * 1e3, 'k--', label='reference')
-    ax[0].plot(t, trace['x_true'] * 1e3, label='true')
-    ax[0].plot(t, trace['x_hat'][:, 3] * 1e3, ':', label='estimated')
-    ax[0].set_ylabel('position [mm]')
+    if speed:
+        rpm = 60.0 / (2.0 * np.pi)
+        ax[0].plot(t, trace['x_ref'] * rpm, 'k--', label='reference')
+        ax[0].plot(t, trace['v_true'] * rpm, label='true')
+        ax[0].plot(t, trace['x_hat'][:, 2] * rpm, ':', label='estimated')
+        ax[0].set_ylabel('speed [rpm]')
+    else:
+        ax[0].plot(t, trace['x_ref'] * 1e3, 'k--', label='reference')
+        ax[0].plot(t, trace['x_true'] * 1e3, label='true')
+        ax[0].plot(t, trace['x_hat'][:, 3] * 1e3, ':', label='estimated')
+        ax[0].set_ylabel('position [mm]')
     ax[0].legend(loc='best')
     ax[1].plot(t, np.degrees(wrap_angle(trace['theta_hat'] - trace['theta_true'])))
     ax[1].set_ylabel('angle error [deg el]')
@@ -79,7 +97,8 @@ def plot(trace, path, title: str) -> None:
     ax[3].legend(loc='best')
     ax[4].plot(t, trace['load_true'], label='true')
     ax[4].plot(t, trace['x_hat'][:, 4], label='estimated')
-    ax[4].set_ylabel('load force [N]')
+    ax[4].set_ylabel('load torque [N m]' if motor is not None and motor.position_unit == 'rad'
+                     else 'load force [N]')
     ax[4].set_xlabel('time [ms]')
     ax[4].legend(loc='best')
     fig.suptitle(title)
@@ -92,9 +111,13 @@ def write_report(trace, out_dir, cfg, extra: dict = None, make_plot: bool = True
     """Write summary.json (and plot.png) to ``out_dir``; return the summary."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    metrics = (summarise_speed(trace, cfg.motor.phases, cfg.load.step_time)
+               if cfg.controller.design == 'pi_speed'
+               else summarise(trace, cfg.motor.pole_period))
     summary = {'scenario': cfg.run.name, 'description': cfg.run.description,
-               **summarise(trace, cfg.motor.pole_period), **(extra or {})}
+               **metrics, **(extra or {})}
     (out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
     if make_plot and trace.n > 1:
-        plot(trace, out / 'plot.png', f'{cfg.run.name}: {cfg.run.description}')
+        plot(trace, out / 'plot.png', f'{cfg.run.name}: {cfg.run.description}', cfg.motor,
+             cfg.controller.design == 'pi_speed')
     return summary

@@ -151,3 +151,71 @@ def test_ekf_follows_an_open_loop_stepper(hsm):
     np.testing.assert_allclose(speeds[last, 1].mean(), 150.0 / 60 * 2 * math.pi, rtol=1e-4)
     np.testing.assert_allclose(speeds[last, 0].mean(), speeds[last, 1].mean(), rtol=0.01)
     assert np.degrees(np.abs(errs[last])).max() < 5.0
+
+
+# --- Persson §7.6 experiments, in-process (the README's HSM table) ---------------------
+
+def _run(name, **sections):
+    from motor_drive.core.metrics import summarise_speed
+    from motor_drive.core.scenario import load_scenario, run_in_process
+    from motor_drive.tools.scenarios import resolve_scenario
+    cfg = load_scenario(resolve_scenario(name), sections)
+    trace = run_in_process(cfg)
+    return trace, summarise_speed(trace, cfg.motor.phases, cfg.load.step_time)
+
+
+@pytest.mark.parametrize('inertia', [1.0, 0.25])
+def test_h1_start_up_to_1000_rpm(inertia):
+    """
+    §7.6.1 (Figs 7.6-7.7), configurations (a) J and (b) J/4: 1000 rpm within the 0.12 s
+    window, the current at its 4 A limit while accelerating, i_d ~ 0 after 20 ms.
+    """
+    trace, s = _run('h1', plant={'m': inertia}, model_error={'m': inertia})
+    assert not s['lock_lost']
+    assert s['reach_time_s'] < 0.12
+    assert trace['i_dq'][:, 1].max() >= 4.0
+    assert s['i_d_max_after_20ms_a'] < 0.1 * 4.0
+
+
+def _time_to(trace, rpm):
+    w = trace['v_true'] * 60 / (2 * math.pi)
+    return trace['t'][np.flatnonzero(w >= rpm)[0]]
+
+
+def test_h1_acceleration_is_torque_limited():
+    """
+    Up to 500 rpm the 4 A limit sets the pace: no faster than J w / (4 A K_m) (closed
+    form: 4.0 ms for J, 1.0 ms for J/4), so the light rotor of (b) is about 4x quicker.
+    """
+    hsm = HybridStepperParams()
+    w = 500 * 2 * math.pi / 60
+    times = []
+    for f in (1.0, 0.25):
+        trace, _s = _run('h1', plant={'m': f}, model_error={'m': f})
+        closed = f * hsm.J * w / (4.0 * hsm.K_m)
+        t = _time_to(trace, 500.0)
+        assert closed <= t <= 1.5 * closed + 0.5e-3
+        times.append(t)
+    assert 3.0 < times[0] / times[1] <= 4.0
+
+
+def test_h2_speed_step_within_30_ms():
+    """§7.6.2 (Fig. 7.8): 500 -> 550 rpm, the new speed within 30 ms, no lost lock."""
+    _t, s = _run('h2')
+    assert not s['lock_lost'] and s['reach_time_s'] < 0.030
+
+
+def test_h3_load_step_is_ridden_out_and_estimated():
+    """
+    §7.6.3 (Figs 7.9-7.11): the 0.45 N m peak, then 0.29 N m at 1000 rpm. Thesis: back
+    within 120 ms, the load estimate converges to the applied load. The dip and the angle
+    error against the digest's own re-simulation with the same reading of Table 7.2 and
+    convention L (digest §6.2 H3 [V]: dip to about 580 rpm, about 40 deg el), not the
+    thesis's 780 rpm and 35 deg el, which its hardware (a slower DC-motor load) gave.
+    """
+    _t, s = _run('h3')
+    assert not s['lock_lost']
+    assert s['load_recovery_s'] < 0.120
+    assert s['final_load_estimate_nm'] == pytest.approx(s['final_load_true_nm'], rel=0.05)
+    assert 480.0 < s['speed_dip_rpm'] < 680.0
+    assert s['angle_error_max_after_load_deg_el'] < 60.0

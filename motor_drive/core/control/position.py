@@ -19,6 +19,36 @@ __all__ = ['ControllerConfig', 'ControlOutput', 'PositionController']
 
 
 @dataclasses.dataclass(frozen=True)
+class SpeedPiConfig:
+    """The PI gains of Persson Table 7.2 in its units (digest §3.5), and the limits."""
+
+    current_kp: float = dataclasses.field(default=20.0, metadata=spec(
+        'V/A', gt=0.0, le=1e4, source='Persson Table 7.2'))
+    current_ki: float = dataclasses.field(default=0.04, metadata=spec(
+        'V/A per sample', ge=0.0, le=1e4, source='Persson Table 7.2'))
+    speed_kp: float = dataclasses.field(default=5e-3, metadata=spec(
+        'A/rpm', gt=0.0, le=1e3, source='Persson Table 7.2'))
+    speed_ki: float = dataclasses.field(default=8e-6, metadata=spec(
+        'A/rpm per sample', ge=0.0, le=1e3, source='Persson Table 7.2'))
+    current_freeze: float = dataclasses.field(default=2.0, metadata=spec(
+        'A', gt=0.0, le=100.0, source='Persson (3.28); value not given',
+        doc='the current integrators hold while |e| > this'))
+    # (3.28)'s threshold is not given. At 100 rpm the 0 -> 1000 rpm step (H1) takes 67 ms
+    # with no overshoot but the current falls from 4 A at once; with the integrator held
+    # only while the current is limited, 990 rpm comes at 19 ms (digest §6.2 H1 [V]) with
+    # the current at 4 A while accelerating (Fig. 7.6) and 59 rpm overshoot
+    speed_freeze: float = dataclasses.field(default=1e4, metadata=spec(
+        'rpm', gt=0.0, le=1e5, source='Persson (3.28); value not given',
+        doc='the speed integrator holds while |e| > this (and while the current is limited)'))
+    psi: float = dataclasses.field(default=0.0, metadata=spec(
+        'deg el', ge=-90.0, le=90.0, source='Persson §7.6.6',
+        doc='commutation angle: i_d = |i| sin psi, i_q = i cos psi'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclasses.dataclass(frozen=True)
 class ControllerConfig:
     """
     Position and current control design.
@@ -47,6 +77,11 @@ class ControllerConfig:
     load_feedforward: bool = dataclasses.field(default=False, metadata=spec(
         doc='beyond the thesis: add the EKF load estimate to the force reference, '
             'i_q_ref += F_L / (3/2 K_m); the LQ alone leaves F_L / (3/2 K_m K_r) static error'))
+    design: str = dataclasses.field(default='lq_position', metadata=spec(
+        choices=('lq_position', 'pi_speed'), source='Persson §6.5.2 / §7.5',
+        doc='LQ position loop (the linear motor) or the HSM speed PI cascade; the reference '
+            'is a position (m or rad) or a speed (m/s or rad/s)'))
+    speed: SpeedPiConfig = SpeedPiConfig()
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -127,5 +162,5 @@ class PositionController:
         # Persson (6.42) without its spurious minus (erratum): + L p v i_d + K_m v
         u_q = self.pi_q.output(i_q_ref - i_q, self._saturated) + w_L * i_d + mp.K_m * v_p
         u_a, u_b = inverse_park(u_d, u_q, theta_e)
-        u_a, u_b, self._saturated = limit_voltage(u_a, u_b, self.u_max)
+        u_a, u_b, self._saturated = limit_voltage(u_a, u_b, self.u_max, mp.phases)
         return ControlOutput((u_a, u_b), i_d, i_q, i_d_ref, i_q_ref, u_d, u_q)
