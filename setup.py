@@ -19,6 +19,8 @@ setup(
         ('share/' + package_name + '/config/nodes', glob.glob('config/nodes/*.yaml')),
         ('share/' + package_name + '/config/scenarios', glob.glob('config/scenarios/*.yaml')),
         ('share/' + package_name + '/config/mam', glob.glob('config/mam/*.csv')),
+        ('share/' + package_name + '/config/pulses', glob.glob('config/pulses/*.csv')),
+        ('share/' + package_name + '/config/profiles', glob.glob('config/profiles/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

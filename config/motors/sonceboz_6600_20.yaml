@@ -12,3 +12,16 @@ motor:
   cogging_phase: 0.0   # rad, not given
   J: 3.0e-5        # kg m^2 (which test configuration is not stated)
   pole_pairs: 50
+
+# The winding under large current pulses (Persson §5.3; core/standstill/pulse_physics.py).
+# Not in the thesis: an assumed saturation model fitted to Figs 5.4-5.5. spread_seed is the
+# manufactured motor: the pulse table (config/pulses/) was calibrated on motor 1; the
+# scenarios run on motor 11.
+pulses:
+  magnet_flux: 1.2e-3      # V s, the magnets' bias flux in a phase's teeth
+  saturation_flux: 8.0e-3  # V s
+  remanence: 0.45e-3       # V s, left by the last pulse
+  spread: 0.1              # per electrical period and phase, 1 sigma of the bias flux
+  angle_spread: 5.5        # deg el, 1 sigma of the bias angle per period and phase
+  noise_std: 0.01          # A per peak reading
+  spread_seed: 11

@@ -148,6 +148,11 @@
       homing_timeout: 4.0
       redetect: false
       redetect_attempts: 5
+      pulse_estimate: table
+      pulse_table: sonceboz_6600_20.csv
+      pulse_voltage: 40.0
+      pulse_time: 0.0001
+      pulse_slot: 0.001
       redetect_delay: 0.1
     mam:
       L_e: 2.0e-06
@@ -164,6 +169,15 @@
       damping: 0.35
       f_highpass: 40000.0
       magnet_seed: 7
+    pulses:
+      magnet_flux: 0.0012
+      saturation_flux: 0.008
+      remanence: 0.00045
+      spread: 0.1
+      angle_spread: 5.5
+      noise_std: 0.01
+      saturation_current: 9.5
+      spread_seed: 11
     dc_alignment:
       current: 2.0
       angle_1: 1.5707963267948966

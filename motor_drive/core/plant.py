@@ -21,7 +21,7 @@ from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step', 'MAM_REST_SPEED']
 
-MAM_REST_SPEED = 1e-3     # m/s: above this the MAM front end's reading is not valid
+MAM_REST_SPEED = 1e-3     # m/s (rad/s): above this a standstill reading is not valid
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,6 +144,17 @@ class SimulatedPlant:
         if abs(self.x[2]) > MAM_REST_SPEED:
             raise ConfigError(f'glider moving at {self.x[2]:.3f} m/s: MAM needs standstill')
         return front_end.measure(self.x[3], phase, f, i_hat, sign)
+
+    def pulse_measure(self, front_end, phase: str, sign: int, u: float,
+                      duration: float) -> float:
+        """
+        One current pulse of the HSM pulse method (core.standstill.pulse_physics) on this
+        rotor; refused while it turns, like ``mam_measure``.
+        """
+        if abs(self.x[2]) > MAM_REST_SPEED:
+            raise ConfigError(f'rotor turning at {self.x[2]:.3f} rad/s: the current pulses '
+                              f'need standstill')
+        return front_end.measure(self.x[3], phase, sign, u, duration)
 
     def force(self, x_p: float, v_p: float) -> float:
         """External force on the motor (N): the load plus this motor's force ripple."""

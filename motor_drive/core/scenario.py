@@ -27,6 +27,8 @@ from motor_drive.core.profiles import make_profile, ReferenceConfig
 from motor_drive.core.standstill.dc_alignment import DcAlignmentConfig
 from motor_drive.core.standstill.mam import ReferenceTable
 from motor_drive.core.standstill.mam_physics import MamPhysicsConfig
+from motor_drive.core.standstill.pulse_physics import PulsePhysicsConfig
+from motor_drive.core.standstill.pulses import PulseTable
 from motor_drive.core.startup import (detect, Redetection, StartupConfig, StartupResult,
                                       with_homing)
 from motor_drive.core.trace import Trace
@@ -98,6 +100,7 @@ class DriveConfig:
     plant: PlantConfig = PlantConfig()
     startup: StartupConfig = StartupConfig()
     mam: MamPhysicsConfig = MamPhysicsConfig()
+    pulses: PulsePhysicsConfig = PulsePhysicsConfig()
     dc_alignment: DcAlignmentConfig = DcAlignmentConfig()
 
     def __post_init__(self) -> None:
@@ -179,8 +182,9 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
         if 'motor' not in motor:
             raise ConfigError(f'{motor_path}: expected a top-level "motor" mapping')
         data['motor'] = {**motor['motor'], **data.get('motor', {})}
-        if 'mam' in motor:
-            data['mam'] = {**motor['mam'], **data.get('mam', {})}
+        for section in ('mam', 'pulses'):         # the motor's standstill front ends
+            if section in motor:
+                data[section] = {**motor[section], **data.get(section, {})}
     for key, value in (overrides or {}).items():
         data = _merge(data, {key: unflatten(value)})
     try:
@@ -226,13 +230,16 @@ class Detection:
         if cfg.startup.method == 'mam':
             self.table = ReferenceTable.load(config_dir() / 'mam' / cfg.startup.table,
                                              cfg.motor.name)
+        elif cfg.startup.method == 'pulses' and cfg.startup.pulse_estimate == 'table':
+            self.table = PulseTable.load(config_dir() / 'pulses' / cfg.startup.pulse_table,
+                                         cfg.motor.name)
         # the same stream as inverter_sim's MAM front end: graph and in-process agree
         self.rng = np.random.default_rng([cfg.startup.mam_seed or cfg.run.seed, 7])
 
     def __call__(self, plant) -> StartupResult:
         c = self.cfg
         return detect(c.startup, plant, c.drive_model, c.mam, self.table, self.rng,
-                      c.dc_alignment)
+                      c.dc_alignment, c.pulses)
 
     def again(self, plant, estimator) -> StartupResult:
         """Re-detection after a lost lock: re-initialise the EKF if it succeeds."""

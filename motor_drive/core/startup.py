@@ -2,7 +2,7 @@
 Sensorless start-up: standstill detection, then the EKF initialised from its result.
 
 Persson places the glider by hand (§6.4.3) and names DC alignment and MAM (§5.4) as the
-ways to do without. ``detect`` runs one of them on the simulated plant and returns the
+ways to do without; the HSM starts from current pulses (§5.3, §7.4.3). ``detect`` runs one of them on the simulated plant and returns the
 position (an absolute guess: MAM knows theta_e modulo 360 deg el, and the pole pair only
 as well as the magnets' irregularity tells them apart) with its 1-sigma spread, or says why
 it failed, in which case the drive must not enable.
@@ -16,8 +16,11 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam import estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
+from motor_drive.core.standstill import pulses
+from motor_drive.core.standstill.pulse_physics import PulseFrontEnd, PulsePhysicsConfig
 
 __all__ = ['StartupConfig', 'StartupResult', 'detect', 'mam_result', 'dc_alignment_result',
+           'pulses_result',
            'with_homing',
            'Redetection']
 
@@ -27,8 +30,9 @@ class StartupConfig:
     """How the drive finds its initial position."""
 
     method: str = dataclasses.field(default='known', metadata=spec(
-        choices=('known', 'mam', 'dc_alignment'),
-        doc='known: placed by hand (Persson §6.4.3); mam (§5.4); dc_alignment'))
+        choices=('known', 'mam', 'dc_alignment', 'pulses'),
+        doc='known: placed by hand (Persson §6.4.3); mam (§5.4); dc_alignment; pulses '
+            '(the HSM, §5.3)'))
     table: str = dataclasses.field(default='etel_ild_06-030.csv', metadata=spec(
         doc='MAM reference table in config/mam/'))
     frequency: float = dataclasses.field(default=350e3, metadata=spec('Hz', gt=0.0, le=1e8))
@@ -53,6 +57,17 @@ class StartupConfig:
             'again if configured) and the drive resumes'))
     redetect_attempts: int = dataclasses.field(default=5, metadata=spec(
         '', ge=1, le=1000, doc='re-detections allowed per run'))
+    pulse_estimate: str = dataclasses.field(default='table', metadata=spec(
+        choices=('table', 'atan'), source='Persson (5.10) / (5.9)',
+        doc='pulses: the 50-point reference look-up (S-HSM2) or atan2 (S-HSM1)'))
+    pulse_table: str = dataclasses.field(default='sonceboz_6600_20.csv', metadata=spec(
+        doc='pulses: reference table in config/pulses/'))
+    pulse_voltage: float = dataclasses.field(default=40.0, metadata=spec(
+        'V', gt=0.0, le=1e3, source='Persson §5.2.3 (presumed for §5.3)'))
+    pulse_time: float = dataclasses.field(default=0.1e-3, metadata=spec(
+        's', gt=0.0, le=0.1, source='Persson §5.2.3 (presumed for §5.3)'))
+    pulse_slot: float = dataclasses.field(default=1e-3, metadata=spec(
+        's', gt=0.0, le=1.0, doc='pulses: time per pulse with the current\'s decay (assumed)'))
     redetect_delay: float = dataclasses.field(default=0.1, metadata=spec(
         's', gt=0.0, le=600.0, doc='after a lost lock (and between attempts): output off, '
         'the glider comes to rest'))
@@ -117,9 +132,30 @@ def dc_alignment_result(theta_e: float, duration: float, model,
                          travel)
 
 
+# the thesis's spreads (S-HSM2, S-HSM1) as the EKF's initial angle uncertainty
+PULSE_SIGMA = {'table': math.radians(6.47), 'atan': math.radians(22.4)}
+
+
+def pulses_result(cfg: StartupConfig, peaks: dict, table, model,
+                  saturated: float = math.inf) -> StartupResult:
+    """Turn the four pulse peaks ``peaks[(phase, sign)]`` (A) into a start-up result."""
+    n = len(pulses.RESET) + len(pulses.SEQUENCE)
+    try:
+        d_a, d_b = pulses.deltas(peaks, saturated)
+    except ConfigError as exc:
+        return StartupResult(False, str(exc), 'pulses', math.nan, math.nan, math.nan, False,
+                             n, n * cfg.pulse_slot, 0.0)
+    theta = (pulses.table_angle(table, d_a, d_b) if cfg.pulse_estimate == 'table'
+             else pulses.atan_angle(d_a, d_b))
+    # theta_e only: the rotor angle within the first electrical period (Persson §4.9)
+    return StartupResult(True, '', 'pulses', theta / model.p,
+                         PULSE_SIGMA[cfg.pulse_estimate] / model.p, theta, True, n,
+                         n * cfg.pulse_slot, 0.0)
+
+
 def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
-           table: ReferenceTable = None, rng=None,
-           dc_cfg: DcAlignmentConfig = None) -> StartupResult:
+           table=None, rng=None, dc_cfg: DcAlignmentConfig = None,
+           pulse_cfg: PulsePhysicsConfig = None) -> StartupResult:
     """
     Run the configured detection on ``plant``; a MAM reading of a moving glider is refused
     by the plant's front end (ConfigError), as inverter_sim's ~/mam_measure refuses it.
@@ -130,6 +166,11 @@ def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
         fe = MamFrontEnd(mam_cfg, model.pole_period, rng)
         u = {k: plant.mam_measure(fe, k[0], cfg.frequency, cfg.i_hat, k[1]) for k in SEQUENCE}
         return mam_result(cfg, u, table, model)
+    if cfg.method == 'pulses':
+        fe = PulseFrontEnd(pulse_cfg or PulsePhysicsConfig(), plant.model.params, rng)
+        peaks = pulses.run_pulses(lambda ph, s, u, T: plant.pulse_measure(fe, ph, s, u, T),
+                                  cfg.pulse_voltage, cfg.pulse_time)
+        return pulses_result(cfg, peaks, table, model, fe.cfg.saturation_current)
     if cfg.method == 'dc_alignment':
         r = align(plant, dc_cfg or DcAlignmentConfig(), model)
         return dc_alignment_result(r.theta_e, r.duration, model, r.travel)

@@ -8,6 +8,9 @@ motor_drive_standstill: standstill detection experiments on the simulated linear
              corrects), % absolute position right, % polarity (180 deg el) right
   smam2      S-MAM2: frequency sweep of delta u_i = max - min of |u_i| over one period
   dc-align   the DC-alignment baseline from random starts: angle error, travel, time
+  pulses     S-HSM1/S-HSM2 (Persson §5.3) on the hybrid stepper: calibrate the 50-point table
+             on one simulated motor (write config/pulses/<motor>.csv with --write), then
+             atan2 and table errors on other motors (another manufacturing spread)
 """
 
 import argparse
@@ -126,6 +129,56 @@ def dc_alignment_runs(runs: int, seed: int) -> dict:
             'duration_s': r.duration, 'peak_current_a': r.peak_current}
 
 
+HSM = 'sonceboz_6600_20.yaml'
+
+
+def pulse_scan(mp, cfg, n: int, rng) -> tuple:
+    """Pulses at n rotor angles uniform over one revolution: (theta_e, Delta i_a, Delta i_b)."""
+    from motor_drive.core.standstill.pulse_physics import PulseFrontEnd
+    from motor_drive.core.standstill.pulses import deltas, run_pulses
+    fe = PulseFrontEnd(cfg, mp, rng)
+    theta_m = rng.uniform(0.0, 2 * math.pi, n)
+    d = np.array([deltas(run_pulses(lambda ph, s, u, T: fe.measure(t, ph, s, u, T), 40.0,
+                                    1e-4)) for t in theta_m])
+    return np.mod(mp.pole_pairs * theta_m, 2 * math.pi), d[:, 0], d[:, 1]
+
+
+def _angle_stats(est, theta) -> dict:
+    e = np.degrees(np.remainder(np.asarray(est) - theta + math.pi, 2 * math.pi) - math.pi)
+    return {'mu_deg_el': float(e.mean()), 'sigma_deg_el': float(e.std()),
+            'max_deg_el': float(np.abs(e).max())}
+
+
+def shsm(cal_motor: int, motors, n: int, seed: int, write: bool) -> dict:
+    """Calibrate on motor ``cal_motor`` (spread seed), evaluate on each of ``motors``."""
+    import dataclasses
+    from motor_drive.core.motors import motor_params
+    from motor_drive.core.standstill.pulse_physics import PulsePhysicsConfig
+    from motor_drive.core.standstill.pulses import atan_angle, calibrate as calibrate_pulses
+    from motor_drive.core.standstill.pulses import table_angle
+    data = load_yaml(config_dir() / 'motors' / HSM)
+    mp = motor_params(data['motor'])
+    base = from_dict(PulsePhysicsConfig, data.get('pulses', {}), 'pulses.')
+    rng = np.random.default_rng(seed)
+    cal = dataclasses.replace(base, spread_seed=cal_motor)
+    table = calibrate_pulses(*pulse_scan(mp, cal, n, rng), mp.name)
+    if write:
+        path = config_dir() / 'pulses' / HSM.replace('.yaml', '.csv')
+        path.parent.mkdir(exist_ok=True)
+        table.save(path)
+        print(f'wrote {path}', file=sys.stderr)
+    out = {'calibrated_on_motor': cal_motor, 'positions': n, 'motors': {},
+           'thesis': 'S-HSM1 mu 2.75 sigma 22.4 max 54.6; S-HSM2 mu -0.3 sigma 6.47 max 29.7'}
+    for m in [cal_motor, *motors]:
+        th, d_a, d_b = pulse_scan(mp, dataclasses.replace(base, spread_seed=m), n, rng)
+        out['motors'][m] = {
+            'atan': _angle_stats([atan_angle(a, b) for a, b in zip(d_a, d_b)], th),
+            'table': _angle_stats([table_angle(table, a, b) for a, b in zip(d_a, d_b)], th),
+            'delta_i_range_a': [float(min(d_a.min(), d_b.min())),
+                                float(max(d_a.max(), d_b.max()))]}
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -147,8 +200,27 @@ def main(argv=None) -> int:
     dca = sub.add_parser('dc-align')
     dca.add_argument('--runs', type=int, default=20)
     dca.add_argument('--seed', type=int, default=303)
+    pul = sub.add_parser('pulses')
+    pul.add_argument('--cal-motor', type=int, default=1, help='spread seed of the calibration')
+    pul.add_argument('--motors', type=int, nargs='+', default=[11, 12, 13, 14, 15],
+                     help='spread seeds of the motors evaluated')
+    pul.add_argument('--positions', type=int, default=1000)
+    pul.add_argument('--seed', type=int, default=404, help='rotor angles and noise')
+    pul.add_argument('--write', action='store_true', help='write config/pulses/<motor>.csv')
     args = ap.parse_args(argv)
     try:
+        if args.cmd == 'pulses':
+            res = shsm(args.cal_motor, args.motors, args.positions, args.seed, args.write)
+            for m, r in res['motors'].items():
+                own = ' (the calibration motor)' if m == res['calibrated_on_motor'] else ''
+                a, t = r['atan'], r['table']
+                print(f'motor {m}{own}: S-HSM1 atan2 mu {a["mu_deg_el"]:.2f} sigma '
+                      f'{a["sigma_deg_el"]:.1f} max {a["max_deg_el"]:.1f}; S-HSM2 table mu '
+                      f'{t["mu_deg_el"]:.2f} sigma {t["sigma_deg_el"]:.2f} max '
+                      f'{t["max_deg_el"]:.1f} deg el; Delta i {r["delta_i_range_a"][0]:.2f}'
+                      f' .. {r["delta_i_range_a"][1]:.2f} A')
+            print(f'thesis: {res["thesis"]}')
+            return _save('pulses', res)
         if args.cmd == 'calibrate':
             run_calibration(args)
             return 0

@@ -11,6 +11,10 @@ motor_drive_sweep: the thesis's multi-run experiments.
   motors      issue 8: random motor instances (every parameter within +-10 %, R 70-150 %),
               each started up (MAM, homing) from a random position, then L-E2; the fraction
               with correct motion. Run it with --profile real_motor.
+  hsm-startup issue 9: the hybrid stepper from random rotor angles over a revolution, each
+              on a motor of its own (pulse spread seed, never the table's motor 1): current
+              pulses (§5.3), EKF initialised, 0 -> 1000 rpm (H1); the fraction that reaches
+              1000 rpm within 0.12 s without lost lock (thesis: +-45 deg el tolerated).
 
 --profile real_motor runs any of them on the real-motor plant (config/profiles/).
 Results go to runs/sweeps/<name>[.<profile>].json and a table on stdout; progress on stderr.
@@ -256,6 +260,41 @@ def sweep_motors(args) -> dict:
     return res
 
 
+def sweep_hsm_startup(args) -> dict:
+    from motor_drive.core.metrics import summarise_speed
+    cfg = load_scenario(resolve_scenario('h1'), {'startup': {
+        'method': 'pulses', 'pulse_estimate': args.estimate}}, args.profile)
+    rng = np.random.default_rng(args.seed)
+    ok, errors, fails = 0, [], []
+    for i in range(args.runs):
+        print(f'\r  HSM start-up run {i + 1}/{args.runs}', end='', file=sys.stderr, flush=True)
+        theta0 = float(rng.uniform(0.0, 2 * math.pi))
+        motor = int(rng.integers(2, 1 << 31))          # any motor but the table's (1)
+        run = dataclasses.replace(cfg.run, x0=theta0, seed=int(rng.integers(1 << 31)))
+        pulses = dataclasses.replace(cfg.pulses, spread_seed=motor)
+        tr = run_in_process(dataclasses.replace(cfg, run=run, pulses=pulses))
+        su = tr.startup
+        err = math.degrees(float(wrap_angle(su.theta_e - cfg.motor.p * theta0)))
+        errors.append(err)
+        s = summarise_speed(tr, cfg.motor.phases) if tr.n else None
+        good = su.ok and s is not None and not s['lock_lost'] and s['reach_time_s'] < 0.12
+        ok += good
+        if not good:
+            fails.append({'theta0_rad': theta0, 'motor': motor, 'angle_error_deg_el': err,
+                          'reason': su.reason or ('lock lost' if s['lock_lost'] else 'slow')})
+    print(file=sys.stderr)
+    e = np.abs(errors)
+    res = {'runs': args.runs, 'estimate': args.estimate, 'success_percent': 100.0 * ok / args.runs,
+           'detection_error_sigma_deg_el': float(np.std(errors)),
+           'detection_error_max_deg_el': float(e.max()), 'failures': fails,
+           'target': '>= 99 % reach 1000 rpm without lost lock (issue 9; thesis H1)'}
+    print(f'HSM start-up (pulses, {args.estimate}, {args.runs} random angles, each on its own '
+          f'motor): {res["success_percent"]:.1f} % reach 1000 rpm within 0.12 s without lost '
+          f'lock; detection error sigma {res["detection_error_sigma_deg_el"]:.1f}, max '
+          f'{res["detection_error_max_deg_el"]:.1f} deg el')
+    return res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -283,13 +322,19 @@ def main(argv=None) -> int:
     mo.add_argument('--duration', type=float, default=0.3, help='L-E2 part (s)')
     mo.add_argument('--known-start', action='store_true',
                     help='L-E2 from its known start, no standstill detection and homing')
+    hs = sub.add_parser('hsm-startup', help='HSM: pulses, EKF init, 0 -> 1000 rpm')
+    hs.add_argument('--runs', type=int, default=200)
+    hs.add_argument('--seed', type=int, default=10)
+    hs.add_argument('--estimate', choices=('table', 'atan'), default='table',
+                    help='S-HSM2 look-up (default) or S-HSM1 atan2')
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/sweeps'))
     ap.add_argument('--profile', choices=PROFILES, default='exact',
                     help='plant: the exact model or config/profiles/real_motor.yaml')
     args = ap.parse_args(argv)
     try:
         res = {'capture': sweep_capture, 'robustness': sweep_robustness,
-               'startup': sweep_startup, 'motors': sweep_motors}[args.sweep](args)
+               'startup': sweep_startup, 'motors': sweep_motors,
+               'hsm-startup': sweep_hsm_startup}[args.sweep](args)
     except ConfigError as exc:
         print(f'motor_drive_sweep: {exc}', file=sys.stderr)
         return 2
