@@ -107,6 +107,13 @@ def detect_startup(node, wait, method: str) -> tuple:
         if not wait(lambda: owner.get('name', '').startswith('standstill_detector')
                     or future.done(), 30.0):
             return False, 'standstill_detector did not take the command authority', info
+        # the detector waited for its publisher to match the recorder (writer side); the
+        # recorder's reader must match it too, or it drops the first commands (seen: 958 of
+        # 2500 with both cores busy): the controller's and the detector's loop publisher
+        commands = [s for s in node.subscriptions if s.topic_name == '/voltage_command']
+        if commands and not wait(lambda: commands[0].get_publisher_count() >= 2
+                                 or future.done(), 30.0):
+            return False, 'the recorder did not match the DC alignment\'s publisher', info
         return (True, '', info) if not future.done() or info['ok'] else (
             False, info['failed'], info)
     if not wait(future.done, 60.0):
