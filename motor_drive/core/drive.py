@@ -140,8 +140,9 @@ class DriveController:
     """
     Position controller with explicit fault latching: a fault disables the output.
 
-    ``step(meas, est, reference)`` returns the command for sample k, ``reference(t)`` the
-    position reference at scenario time t (m). With encoder feedback (sensored runs, L-S1)
+    ``step(meas, est, reference)`` returns the command for sample k, ``reference(t, x)`` the
+    position (or, with the speed design, speed) reference at scenario time t, given the
+    position estimate x. With encoder feedback (sensored runs, L-S1)
     ``est`` may be None. With ``homing`` (a StartupConfig) the first samples home the
     axis (core.homing); the scenario's time starts at the sample after.
     """
@@ -215,7 +216,7 @@ class DriveController:
             return self._home(meas, theta, v_p, x_p)
         if self.t0 is None:
             self.t0 = meas.t
-        x_ref = reference(meas.t - self.t0)
+        x_ref = reference(meas.t - self.t0, x_p)
         if not math.isfinite(x_ref):
             self.trip(f'position reference is not finite ({x_ref})')
         if self.fault:

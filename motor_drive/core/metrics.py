@@ -6,8 +6,8 @@ import numpy as np
 
 from motor_drive.core.transforms import inverse_clarke, wrap_angle
 
-__all__ = ['summarise', 'summarise_speed', 'segment_final_errors', 'final_errors_by_reference',
-           'holding']
+__all__ = ['summarise', 'summarise_speed', 'sewing_summary', 'segment_final_errors',
+           'final_errors_by_reference', 'holding']
 
 MOVING_SPEED = 0.01     # m/s: |v| above which the glider counts as moving
 
@@ -156,3 +156,26 @@ def summarise_speed(trace, phases: int, load_time: float = -1.0) -> dict:
         out['load_recovery_s'] = (float(t[after][outside[-1]] - load_time) if len(outside)
                                   else 0.0)
     return out
+
+
+STEP_ANGLE = 2.0 * math.pi / 200.0     # rad: a full step of a 200-step motor (1.8 deg)
+
+
+def sewing_summary(trace) -> dict:
+    """
+    H5 (Persson §7.6.5): cycles per second (speed reversals / 2), the true turning points
+    at each end (deg mech), and lost steps: the position estimate off the true angle by a
+    full step (1.8 deg mech) or more at any time.
+    """
+    t, w, th = trace['t'], trace['v_true'], trace['x_true']
+    rev = np.flatnonzero(np.diff(np.sign(w)) != 0)[1:]        # the first is the start
+    turns = np.degrees(th[rev])
+    hi, lo = turns[w[rev + 1] < 0], turns[w[rev + 1] > 0]
+    off = float(np.max(np.abs(trace['x_hat'][:, 3] - th)))
+    return {
+        'cycles_per_s': float(len(rev) / 2 / (t[-1] - t[0])),
+        'upper_turn_deg': [float(hi.min()), float(hi.max())] if len(hi) else None,
+        'lower_turn_deg': [float(lo.min()), float(lo.max())] if len(lo) else None,
+        'max_position_estimate_error_deg': math.degrees(off),
+        'lost_steps': int(off // STEP_ANGLE),
+    }

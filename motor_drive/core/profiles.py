@@ -6,7 +6,7 @@ import math
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
 
-__all__ = ['ReferenceConfig', 'make_profile']
+__all__ = ['ReferenceConfig', 'make_profile', 'SewingMachine']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -19,16 +19,18 @@ class ReferenceConfig:
     (Persson §6.7.2: 30 <-> 80 mm every 0.1 s).
     kind 'trapezoid': move through ``positions`` one after the other with limited speed and
     acceleration, dwelling ``period`` at each waypoint.
+    kind 'sewing' (a speed reference, Persson §7.6.5 H5): +v_max until the position estimate
+    reaches positions[1], then -v_max until it is back at positions[0], and so on.
     """
 
     kind: str = dataclasses.field(default='step', metadata=spec(
-        choices=('step', 'multi_step', 'trapezoid')))
+        choices=('step', 'multi_step', 'trapezoid', 'sewing')))
     positions: tuple[float, ...] = dataclasses.field(default=(0.03, 0.13), metadata=spec(
         'm or rad; m/s or rad/s with controller.design pi_speed', ge=-1e5, le=1e5,
         doc='the reference values (positions, or speeds for a speed loop)'))
     t_start: float = dataclasses.field(default=0.0, metadata=spec('s', ge=0.0, le=1e4))
     period: float = dataclasses.field(default=0.1, metadata=spec('s', gt=0.0, le=1e4))
-    v_max: float = dataclasses.field(default=1.0, metadata=spec('m/s', gt=0.0, le=100.0))
+    v_max: float = dataclasses.field(default=1.0, metadata=spec('m/s or rad/s', gt=0.0, le=1e4))
     a_max: float = dataclasses.field(default=20.0, metadata=spec('m/s^2', gt=0.0, le=1e5))
 
     def __post_init__(self) -> None:
@@ -66,13 +68,33 @@ def _trapezoid(distance: float, v_max: float, a_max: float):
     return total, pos
 
 
+class SewingMachine:
+    """
+    Persson §7.6.5 (H5): the speed reference reverses at two end positions, not on a clock;
+    ``r(t, x)`` with the position estimate x (the drive's, never the true one).
+    """
+
+    def __init__(self, lo: float, hi: float, speed: float) -> None:
+        self.lo, self.hi, self.speed = lo, hi, speed
+        self.direction = 1.0
+
+    def __call__(self, _t: float, x: float = 0.0) -> float:
+        if self.direction > 0 and x >= self.hi:
+            self.direction = -1.0
+        elif self.direction < 0 and x <= self.lo:
+            self.direction = 1.0
+        return self.direction * self.speed
+
+
 def make_profile(cfg: ReferenceConfig):
-    """Return r(t) (m) for the configured profile."""
+    """Return r(t, x=...) for the configured profile (x: the position estimate)."""
     xs = cfg.positions
+    if cfg.kind == 'sewing':
+        return SewingMachine(xs[0], xs[1], cfg.v_max)
     if cfg.kind == 'step':
-        return lambda t: xs[0] if t < cfg.t_start else xs[1]
+        return lambda t, _x=0.0: xs[0] if t < cfg.t_start else xs[1]
     if cfg.kind == 'multi_step':
-        def multi(t):
+        def multi(t, _x=0.0):
             if t < cfg.t_start:
                 return xs[0]
             return xs[(int((t - cfg.t_start) / cfg.period) + 1) % len(xs)]
@@ -84,7 +106,7 @@ def make_profile(cfg: ReferenceConfig):
         moves.append((t0, t0 + total, a, pos))
         t0 += total + cfg.period
 
-    def trapezoid(t):
+    def trapezoid(t, _x=0.0):
         for start, end, a, pos in moves:
             if t < start:
                 return a

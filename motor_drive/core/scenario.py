@@ -75,9 +75,12 @@ class ModelError:
     L: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
     R: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
     K_m: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
-    K_f: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
-    m: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+    K_f: float = dataclasses.field(default=1.0, metadata=spec('', ge=0.0, le=100.0))
+    m: float = dataclasses.field(default=1.0, metadata=spec(
+        '', gt=0.0, le=100.0, doc='the inertia: mass m, or J of a rotary motor'))
     T_s: float = dataclasses.field(default=1.0, metadata=spec('', gt=0.0, le=100.0))
+    K_C: float = dataclasses.field(default=1.0, metadata=spec(
+        '', ge=0.0, le=100.0, doc='the HSM\'s cogging (Persson Table 7.3); no effect elsewhere'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -119,7 +122,8 @@ class DriveConfig:
     def drive_model(self) -> LinearPmsmParams:
         """The motor as the EKF and the controller believe it (with the model error)."""
         e = self.model_error
-        return self.motor.scaled(L=e.L, R=e.R, K_m=e.K_m, K_f=e.K_f, inertia=e.m)
+        cogging = {'K_C': e.K_C} if hasattr(self.motor, 'K_C') else {}
+        return self.motor.scaled(L=e.L, R=e.R, K_m=e.K_m, K_f=e.K_f, inertia=e.m, **cogging)
 
     @property
     def true_motor(self) -> LinearPmsmParams:

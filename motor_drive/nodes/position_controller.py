@@ -150,9 +150,9 @@ class PositionControllerNode(Node):
         self.est[est.k] = est
         self.try_step(est.k)
 
-    def reference_at(self, t: float) -> float:
-        """Position reference at scenario time t: the last position_command, or the profile."""
-        return self.commanded if self.commanded is not None else self.reference(t)
+    def reference_at(self, t: float, x: float = 0.0) -> float:
+        """Reference at scenario time t (estimate x): the last position_command, or the profile."""
+        return self.commanded if self.commanded is not None else self.reference(t, x)
 
     def try_step(self, k: int, timed_out: bool = False) -> None:
         if k not in self.meas or self.shifting is not None:

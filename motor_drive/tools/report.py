@@ -5,7 +5,7 @@ import pathlib
 
 import numpy as np
 
-from motor_drive.core.metrics import summarise, summarise_speed
+from motor_drive.core.metrics import sewing_summary, summarise, summarise_speed
 from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['write_report', 'format_report', 'startup_summary', 'format_startup']
@@ -29,6 +29,9 @@ KEYS = (('final_position_error_mm', 'final position error', 'mm'),
         ('angle_error_max_after_load_deg_el', 'angle error max after the load step', 'deg el'),
         ('final_load_estimate_nm', 'load estimate at the end', 'N m'),
         ('final_load_true_nm', 'load applied at the end', 'N m'),
+        ('cycles_per_s', 'sewing machine: cycles per second', '1/s'),
+        ('max_position_estimate_error_deg', 'largest |position estimate - true|', 'deg mech'),
+        ('lost_steps', 'lost steps (1.8 deg each)', ''),
         ('winding_temperature_end_c', 'winding temperature at the end', 'degC'),
         ('resistance_estimate_end_ohm', 'resistance estimate at the end', 'ohm'))
 
@@ -114,6 +117,11 @@ def write_report(trace, out_dir, cfg, extra: dict = None, make_plot: bool = True
     metrics = (summarise_speed(trace, cfg.motor.phases, cfg.load.step_time)
                if cfg.controller.design == 'pi_speed'
                else summarise(trace, cfg.motor.pole_period))
+    if cfg.reference.kind == 'sewing':       # no step to reach: the turning points instead
+        for key in ('reference_final_rpm', 'reach_time_s', 'overshoot_rpm',
+                    'final_speed_error_rpm', 'speed_ripple_rpm'):
+            metrics.pop(key)
+        metrics.update(sewing_summary(trace))
     summary = {'scenario': cfg.run.name, 'description': cfg.run.description,
                **metrics, **(extra or {})}
     (out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')

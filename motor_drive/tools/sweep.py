@@ -11,6 +11,12 @@ motor_drive_sweep: the thesis's multi-run experiments.
   motors      issue 8: random motor instances (every parameter within +-10 %, R 70-150 %),
               each started up (MAM, homing) from a random position, then L-E2; the fraction
               with correct motion. Run it with --profile real_motor.
+  table-7-3   Persson §7.6.4, Table 7.3 (H4): on the sewing machine (H5), one parameter at a
+              time: L, K_m, K_f, K_C of the drive's model, R and J of the motor (changed
+              physically in the thesis, so its intervals start at 100 %; here below too).
+  low-speed   Persson §7.7: the HSM at 300 rpm, then a step down to a test speed held for
+              0.4 s; the lowest speed whose angle error stays below 30 deg el and that
+              never drops below half of it (thesis: 30-40 rpm "with reasonable torque").
   hsm-startup issue 9: the hybrid stepper from random rotor angles over a revolution, each
               on a motor of its own (pulse spread seed, never the table's motor 1): current
               pulses (§5.3), EKF initialised, 0 -> 1000 rpm (H1); the fraction that reaches
@@ -260,6 +266,99 @@ def sweep_motors(args) -> dict:
     return res
 
 
+# Persson Table 7.3 (p. 175): stability interval in % (R, J: the motor's; others: the model's)
+TABLE_7_3 = {'L': (90, 105), 'R': (100, 200), 'K_m': (70, 160), 'K_f': (0, 1000),
+             'K_C': (0, 1000), 'J': (100, 350)}
+DOWN_7_3 = (0.97, 0.95, 0.9, 0.8, 0.7, 0.6, 0.5, 0.3, 0.1, 0.0)
+UP_7_3 = (1.03, 1.05, 1.1, 1.2, 1.4, 1.6, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 7.0, 10.0)
+
+
+def table_7_3_correct(cfg, name: str, factor: float) -> bool:
+    """The sewing machine with one parameter off: no lost step, no lost lock, >= 15/s."""
+    from motor_drive.core.metrics import sewing_summary, summarise_speed
+    if name in ('R', 'J'):          # the motor itself (series resistor, added inertia)
+        key = 'm' if name == 'J' else name
+        base = getattr(cfg.plant, key)
+        cfg = dataclasses.replace(cfg, plant=dataclasses.replace(cfg.plant, **{key: base * factor}))
+    else:
+        cfg = dataclasses.replace(cfg, model_error=dataclasses.replace(cfg.model_error,
+                                                                       **{name: factor}))
+    if factor == 0.0 and name not in ('K_f', 'K_C'):
+        return False
+    tr = run_in_process(cfg)
+    s = sewing_summary(tr)
+    return (not summarise_speed(tr, cfg.motor.phases)['lock_lost'] and s['lost_steps'] == 0
+            and s['cycles_per_s'] >= 15.0)
+
+
+def sweep_table_7_3(args) -> dict:
+    cfg = load_scenario(resolve_scenario('h5'), {'run': {'duration': args.duration}},
+                        args.profile)
+    res = {}
+    for name in args.params or list(TABLE_7_3):
+        lo = hi = 1.0
+        for grid in (DOWN_7_3, UP_7_3):
+            for f in grid:
+                if f == 0.0 and name not in ('K_f', 'K_C'):
+                    break
+                print(f'\r  {name}: {100 * f:6.1f} %   ', end='', file=sys.stderr, flush=True)
+                if not table_7_3_correct(cfg, name, f):
+                    break
+                lo, hi = min(lo, f), max(hi, f)
+        res[name] = {'interval_percent': [100 * lo, 100 * hi],
+                     'thesis_percent': list(TABLE_7_3[name])}
+    print(file=sys.stderr)
+    print(f'{"param":>6} {"this project %":>18} {"thesis Table 7.3 %":>20}')
+    for name, r in res.items():
+        a, b = r['interval_percent']
+        c, d = r['thesis_percent']
+        print(f'{name:>6} {a:8.0f} .. {b:5.0f}   {c:10.0f} .. {d:5.0f}')
+    res['note'] = ('sewing machine (h5) of ' + str(args.duration) + ' s; grid: down ' +
+                   str(list(DOWN_7_3)) + ', up ' + str(list(UP_7_3)) + '; correct: no lost '
+                   'step, no lost lock, >= 15 cycles/s')
+    return res
+
+
+LOW_SPEEDS_RPM = (200, 150, 100, 80, 60, 50, 40, 35, 30, 25, 20, 15, 10, 5)
+
+
+def low_speed_run(cfg, rpm: float) -> dict:
+    """300 rpm, then ``rpm`` from 0.1 s to 0.5 s: the angle error over the last 0.3 s."""
+    from motor_drive.core.control.speed import RPM
+    ref = dataclasses.replace(cfg.reference, kind='step', positions=(300 * RPM, rpm * RPM),
+                              t_start=0.1)
+    tr = run_in_process(dataclasses.replace(cfg, reference=ref,
+                                            run=dataclasses.replace(cfg.run, duration=0.5)))
+    hold = tr['t'] >= 0.2
+    err = np.degrees(np.abs(wrap_angle(tr['theta_hat'] - tr['theta_true'])))
+    speed = tr['v_true'][hold] / RPM
+    return {'rpm': rpm, 'angle_error_max_deg_el': float(err[hold].max()),
+            'speed_mean_rpm': float(speed.mean()), 'speed_min_rpm': float(speed.min()),
+            'lock_lost': bool(np.any(tr['status'] == 2))}
+
+
+def sweep_low_speed(args) -> dict:
+    cfg = load_scenario(resolve_scenario('h1'), profile=args.profile)
+    rows, lowest = [], None
+    for rpm in LOW_SPEEDS_RPM:
+        print(f'\r  {rpm} rpm   ', end='', file=sys.stderr, flush=True)
+        r = low_speed_run(cfg, float(rpm))
+        rows.append(r)
+        # steady: the cogging (and the estimate) may not stall it below half the speed
+        if (r['lock_lost'] or r['angle_error_max_deg_el'] >= 30.0
+                or r['speed_min_rpm'] < 0.5 * rpm):
+            break
+        lowest = rpm
+    print(file=sys.stderr)
+    for r in rows:
+        print(f'{r["rpm"]:5.0f} rpm: angle error max {r["angle_error_max_deg_el"]:6.1f} deg el, '
+              f'speed {r["speed_mean_rpm"]:7.1f} rpm mean, {r["speed_min_rpm"]:7.1f} min'
+              f'{", LOCK LOST" if r["lock_lost"] else ""}')
+    print(f'lowest steady speed (never below half of it) with the angle error < 30 deg el: '
+          f'{lowest} rpm (thesis §7.7: 30-40 rpm)')
+    return {'runs': rows, 'lowest_rpm': lowest, 'thesis': '30-40 rpm'}
+
+
 def sweep_hsm_startup(args) -> dict:
     from motor_drive.core.metrics import summarise_speed
     cfg = load_scenario(resolve_scenario('h1'), {'startup': {
@@ -322,6 +421,10 @@ def main(argv=None) -> int:
     mo.add_argument('--duration', type=float, default=0.3, help='L-E2 part (s)')
     mo.add_argument('--known-start', action='store_true',
                     help='L-E2 from its known start, no standstill detection and homing')
+    t73 = sub.add_parser('table-7-3', help='H4: Table 7.3 intervals on the sewing machine')
+    t73.add_argument('--params', nargs='*', choices=list(TABLE_7_3))
+    t73.add_argument('--duration', type=float, default=0.5, help='sewing machine (s)')
+    sub.add_parser('low-speed', help='HSM: the lowest steady speed (Persson §7.7)')
     hs = sub.add_parser('hsm-startup', help='HSM: pulses, EKF init, 0 -> 1000 rpm')
     hs.add_argument('--runs', type=int, default=200)
     hs.add_argument('--seed', type=int, default=10)
@@ -334,7 +437,8 @@ def main(argv=None) -> int:
     try:
         res = {'capture': sweep_capture, 'robustness': sweep_robustness,
                'startup': sweep_startup, 'motors': sweep_motors,
-               'hsm-startup': sweep_hsm_startup}[args.sweep](args)
+               'hsm-startup': sweep_hsm_startup, 'table-7-3': sweep_table_7_3,
+               'low-speed': sweep_low_speed}[args.sweep](args)
     except ConfigError as exc:
         print(f'motor_drive_sweep: {exc}', file=sys.stderr)
         return 2

@@ -200,9 +200,13 @@ def test_h1_acceleration_is_torque_limited():
 
 
 def test_h2_speed_step_within_30_ms():
-    """§7.6.2 (Fig. 7.8): 500 -> 550 rpm, the new speed within 30 ms, no lost lock."""
+    """
+    §7.6.2 (Fig. 7.8): 500 -> 550 rpm, the new speed within 30 ms, no lost lock, and the
+    final precision of +-0.1 rpm (the mean over the last 20 ms, 0.2 s after the step).
+    """
     _t, s = _run('h2')
     assert not s['lock_lost'] and s['reach_time_s'] < 0.030
+    assert abs(s['final_speed_error_rpm']) <= 0.1
 
 
 def test_h3_load_step_is_ridden_out_and_estimated():
@@ -219,3 +223,20 @@ def test_h3_load_step_is_ridden_out_and_estimated():
     assert s['final_load_estimate_nm'] == pytest.approx(s['final_load_true_nm'], rel=0.05)
     assert 480.0 < s['speed_dip_rpm'] < 680.0
     assert s['angle_error_max_after_load_deg_el'] < 60.0
+
+
+def test_h5_sewing_machine_loses_no_steps():
+    """
+    §7.6.5 (Fig. 7.12): reversals at two ends 90 deg mech apart, more than 20 cycles/s,
+    no lost steps, and the turning points only the braking distance beyond the ends:
+    (800 rpm)^2 / (2 a), a = 4 A K_m / (J/4), is 3.5 deg (closed form, friction aside).
+    """
+    from motor_drive.core.metrics import sewing_summary
+    trace, _s = _run('h5', run={'duration': 1.0})
+    s = sewing_summary(trace)
+    assert s['cycles_per_s'] >= 20.0
+    assert s['lost_steps'] == 0
+    hsm = HybridStepperParams()
+    brake = math.degrees((800 * 2 * math.pi / 60) ** 2 / (2 * 4.0 * hsm.K_m / (hsm.J / 4)))
+    assert 90.0 < s['upper_turn_deg'][0] and s['upper_turn_deg'][1] < 90.0 + 2 * brake
+    assert -2 * brake < s['lower_turn_deg'][0] and s['lower_turn_deg'][1] < 0.0
