@@ -26,6 +26,7 @@ from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 
@@ -231,6 +232,12 @@ class StandstillDetectorNode(Node):
                 raise ConfigError(state['error'])
             # give the authority back only once the inverter has applied the last command
             applied.wait(timeout)
+            # and destroy the publisher only once every reader has the commands: a slow
+            # recorder (nice 10 on a busy machine) lagged 300-960 samples behind, and a
+            # deleted writer's unacknowledged samples are gone (seen in the busy soak)
+            if not pub.wait_for_all_acked(Duration(seconds=timeout)):
+                self.get_logger().warning(f'DC alignment: voltage_command not acknowledged '
+                                          f'by every reader within {timeout} s')
         finally:
             done.set()
             self._release(name)

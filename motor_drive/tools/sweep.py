@@ -109,28 +109,37 @@ def sweep_capture(args) -> dict:
 
 def sweep_robustness(args) -> dict:
     cfg = load_scenario(resolve_scenario('l_e2'), profile=args.profile)
-    params = args.params or list(TABLE_6_2)
+    res = stability_intervals(
+        args.params or list(TABLE_6_2), TABLE_6_2, 'Table 6.2',
+        lambda name: (UP,) if name == 'T_s' else (DOWN, UP),
+        lambda name, f: robustness_correct(cfg, name, f)[0])
+    res['note'] = ('grid: down ' + str(list(DOWN)) + ', up ' + str(list(UP)) +
+                   '; an interval end is the last grid value with correct motion')
+    return res
+
+
+def stability_intervals(names, thesis: dict, table: str, grids, correct) -> dict:
+    """
+    Per parameter, walk each grid of ``grids(name)`` away from 100 % until ``correct(name,
+    factor)`` fails; print the intervals beside the thesis's and return them.
+    """
     res = {}
-    for name in params:
+    for name in names:
         lo = hi = 1.0
-        directions = ((UP,) if name == 'T_s' else (DOWN, UP))
-        for grid in directions:
+        for grid in grids(name):
             for f in grid:
                 print(f'\r  {name}: {100 * f:6.1f} %   ', end='', file=sys.stderr, flush=True)
-                ok, _ = robustness_correct(cfg, name, f)
-                if not ok:
+                if not correct(name, f):
                     break
                 lo, hi = min(lo, f), max(hi, f)
         res[name] = {'interval_percent': [100 * lo, 100 * hi],
-                     'thesis_percent': list(TABLE_6_2[name])}
+                     'thesis_percent': list(thesis[name])}
     print(file=sys.stderr)
-    print(f'{"param":>6} {"this project %":>18} {"thesis Table 6.2 %":>20}')
+    print(f'{"param":>6} {"this project %":>18} {"thesis " + table + " %":>20}')
     for name, r in res.items():
         a, b = r['interval_percent']
         c, d = r['thesis_percent']
         print(f'{name:>6} {a:8.0f} .. {b:5.0f}   {c:10.0f} .. {d:5.0f}')
-    res['note'] = ('grid: down ' + str(list(DOWN)) + ', up ' + str(list(UP)) +
-                   '; an interval end is the last grid value with correct motion')
     return res
 
 
@@ -283,8 +292,6 @@ def table_7_3_correct(cfg, name: str, factor: float) -> bool:
     else:
         cfg = dataclasses.replace(cfg, model_error=dataclasses.replace(cfg.model_error,
                                                                        **{name: factor}))
-    if factor == 0.0 and name not in ('K_f', 'K_C'):
-        return False
     tr = run_in_process(cfg)
     s = sewing_summary(tr)
     return (not summarise_speed(tr, cfg.motor.phases)['lock_lost'] and s['lost_steps'] == 0
@@ -294,25 +301,11 @@ def table_7_3_correct(cfg, name: str, factor: float) -> bool:
 def sweep_table_7_3(args) -> dict:
     cfg = load_scenario(resolve_scenario('h5'), {'run': {'duration': args.duration}},
                         args.profile)
-    res = {}
-    for name in args.params or list(TABLE_7_3):
-        lo = hi = 1.0
-        for grid in (DOWN_7_3, UP_7_3):
-            for f in grid:
-                if f == 0.0 and name not in ('K_f', 'K_C'):
-                    break
-                print(f'\r  {name}: {100 * f:6.1f} %   ', end='', file=sys.stderr, flush=True)
-                if not table_7_3_correct(cfg, name, f):
-                    break
-                lo, hi = min(lo, f), max(hi, f)
-        res[name] = {'interval_percent': [100 * lo, 100 * hi],
-                     'thesis_percent': list(TABLE_7_3[name])}
-    print(file=sys.stderr)
-    print(f'{"param":>6} {"this project %":>18} {"thesis Table 7.3 %":>20}')
-    for name, r in res.items():
-        a, b = r['interval_percent']
-        c, d = r['thesis_percent']
-        print(f'{name:>6} {a:8.0f} .. {b:5.0f}   {c:10.0f} .. {d:5.0f}')
+    # K_f and K_C may vanish from the model (Table 7.3 goes to 0 %); the others may not
+    res = stability_intervals(
+        args.params or list(TABLE_7_3), TABLE_7_3, 'Table 7.3',
+        lambda name: (DOWN_7_3 if name in ('K_f', 'K_C') else DOWN_7_3[:-1], UP_7_3),
+        lambda name, f: table_7_3_correct(cfg, name, f))
     res['note'] = ('sewing machine (h5) of ' + str(args.duration) + ' s; grid: down ' +
                    str(list(DOWN_7_3)) + ', up ' + str(list(UP_7_3)) + '; correct: no lost '
                    'step, no lost lock, >= 15 cycles/s')
