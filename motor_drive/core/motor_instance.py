@@ -12,6 +12,7 @@ import dataclasses
 import math
 
 from motor_drive.core.config import check_fields, spec
+from motor_drive.core.errors import ConfigError
 
 __all__ = ['ThermalConfig', 'PlantConfig', 'WindingThermal', 'force_ripple']
 
@@ -72,17 +73,22 @@ class PlantConfig:
         'A', gt=0.0, le=10.0, doc='below this |i| the error fades with tanh(i / this): the '
         'output capacitance carries small currents through the dead time'))
     current_offset: tuple[float, ...] = dataclasses.field(default=(0.0, 0.0, 0.0), metadata=spec(
-        'A', ge=-10.0, le=10.0, length=3, doc='per-phase current-sensor offset'))
+        'A', ge=-10.0, le=10.0, doc='per-phase current-sensor offset (3 or 2 phases)'))
     current_gain: tuple[float, ...] = dataclasses.field(default=(1.0, 1.0, 1.0), metadata=spec(
-        '', gt=0.5, le=2.0, length=3, doc='per-phase current-sensor gain'))
+        '', gt=0.5, le=2.0, doc='per-phase current-sensor gain (3 or 2 phases)'))
     ripple_amplitude: float = dataclasses.field(default=0.0, metadata=spec(
-        'N', ge=0.0, le=1e4, doc='force ripple amplitude (EMF harmonics, end effects)'))
+        'N or N m', ge=0.0, le=1e4, doc='force ripple amplitude (EMF harmonics, end effects; '
+        'the HSM\'s detent harmonics its model leaves out)'))
     ripple_period: float = dataclasses.field(default=0.0, metadata=spec(
-        'm', ge=0.0, le=10.0, doc='ripple period; 0 = a sixth of the pole period'))
+        'm or rad', ge=0.0, le=10.0, doc='ripple period; 0 = a sixth of the pole period'))
     ripple_phase: float = dataclasses.field(default=0.0, metadata=spec('rad', ge=-10.0, le=10.0))
 
     def __post_init__(self) -> None:
         check_fields(self)
+        for name in ('current_offset', 'current_gain'):
+            if len(getattr(self, name)) not in (2, 3):
+                raise ConfigError(f'{name} has {len(getattr(self, name))} elements: one per '
+                                  f'phase, 3 or 2')
 
     def inverter_drop(self, u_dc: float, T_s: float) -> float:
         """Per-leg voltage lost to dead time and device drop (V)."""
@@ -97,9 +103,11 @@ class PlantConfig:
 class WindingThermal:
     """Winding temperature and resistance, advanced once per sample from the copper loss."""
 
-    def __init__(self, cfg: ThermalConfig, R_ref: float) -> None:
+    def __init__(self, cfg: ThermalConfig, R_ref: float, phases: int = 3) -> None:
         self.cfg = cfg
         self.R_ref = R_ref
+        # copper loss per |i_ab|^2: 3/2 R (amplitude-invariant Clarke) or R (two windings)
+        self.loss_factor = 1.5 if phases == 3 else 1.0
         self.T = cfg.T_initial
 
     @property
@@ -108,9 +116,9 @@ class WindingThermal:
         return self.R_ref * (1.0 + self.cfg.alpha * (self.T - self.cfg.T_ref))
 
     def advance(self, i_ab: tuple, dt: float) -> None:
-        """Heat by the copper loss 3/2 R |i_ab|^2 (amplitude-invariant Clarke) over dt (s)."""
+        """Heat by the copper loss over dt (s)."""
         c = self.cfg
-        p_cu = 1.5 * self.R * (i_ab[0] ** 2 + i_ab[1] ** 2)
+        p_cu = self.loss_factor * self.R * (i_ab[0] ** 2 + i_ab[1] ** 2)
         self.T += dt * (p_cu - (self.T - c.T_ambient) / c.thermal_resistance) / c.heat_capacity
 
 

@@ -101,7 +101,7 @@ class SimulatedPlant:
         self.u_max = inverter.voltage_limit(self.phases)
         self.thermal = None
         if instance.thermal.enabled:
-            self.thermal = WindingThermal(instance.thermal, model.params.R)
+            self.thermal = WindingThermal(instance.thermal, model.params.R, self.phases)
             model.set_resistance(self.thermal.R)      # the winding starts at T_initial
         self._inverter_drop = instance.inverter_drop(inverter.u_dc, inverter.T_s)
         self._ripple = instance.ripple_amplitude > 0.0

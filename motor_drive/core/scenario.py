@@ -160,14 +160,21 @@ def _merge(base: dict, top: dict) -> dict:
     return out
 
 
-def load_profile(name: str) -> dict:
+def load_profile(name: str, kind: str = 'linear_pmsm') -> dict:
     """
-    Return the sections of plant profile ``name``: 'exact' (the plant is the drive's model,
-    as in the thesis's simulations) or a file of config/profiles/ ('real_motor').
+    Return the sections of plant profile ``name`` for a motor of ``kind``: 'exact' (the
+    plant is the drive's model, as in the thesis's simulations) or a file of config/profiles/
+    ('real_motor') with one mapping per motor kind.
     """
     if name not in PROFILES:
         raise ConfigError(f'profile = {name!r}: must be one of {list(PROFILES)}')
-    return {} if name == 'exact' else load_yaml(config_dir() / 'profiles' / f'{name}.yaml')
+    if name == 'exact':
+        return {}
+    path = config_dir() / 'profiles' / f'{name}.yaml'
+    data = load_yaml(path)
+    if kind not in data:
+        raise ConfigError(f'{path}: no profile for a {kind} motor (has {sorted(data)})')
+    return data[kind]
 
 
 def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> DriveConfig:
@@ -178,7 +185,7 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
     be dotted within a section, as ``--set plant.thermal.enabled=true`` gives them).
     """
     path = pathlib.Path(path)
-    data = _merge(load_profile(profile), load_yaml(path))
+    data = load_yaml(path)
     motor_file = data.pop('motor_file', None)
     if motor_file is not None:
         motor_path = config_dir() / 'motors' / motor_file
@@ -189,6 +196,8 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
         for section in ('mam', 'pulses'):         # the motor's standstill front ends
             if section in motor:
                 data[section] = {**motor[section], **data.get(section, {})}
+    # the profile sits under the scenario (which may override single values of it)
+    data = _merge(load_profile(profile, data.get('motor', {}).get('kind', 'linear_pmsm')), data)
     for key, value in (overrides or {}).items():
         data = _merge(data, {key: unflatten(value)})
     try:

@@ -283,7 +283,11 @@ UP_7_3 = (1.03, 1.05, 1.1, 1.2, 1.4, 1.6, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, 7.0, 10.
 
 
 def table_7_3_correct(cfg, name: str, factor: float) -> bool:
-    """The sewing machine with one parameter off: no lost step, no lost lock, >= 15/s."""
+    """
+    The sewing machine with one parameter off: no lost step, no lost lock, and it still
+    reverses (>= 5 cycles/s: a heavier rotor or weaker magnets make the reversals slower,
+    which is not instability; the thesis's 20/s is the nominal motor's).
+    """
     from motor_drive.core.metrics import sewing_summary, summarise_speed
     if name in ('R', 'J'):          # the motor itself (series resistor, added inertia)
         key = 'm' if name == 'J' else name
@@ -295,7 +299,7 @@ def table_7_3_correct(cfg, name: str, factor: float) -> bool:
     tr = run_in_process(cfg)
     s = sewing_summary(tr)
     return (not summarise_speed(tr, cfg.motor.phases)['lock_lost'] and s['lost_steps'] == 0
-            and s['cycles_per_s'] >= 15.0)
+            and s['cycles_per_s'] >= 5.0)
 
 
 def sweep_table_7_3(args) -> dict:
@@ -308,7 +312,7 @@ def sweep_table_7_3(args) -> dict:
         lambda name, f: table_7_3_correct(cfg, name, f))
     res['note'] = ('sewing machine (h5) of ' + str(args.duration) + ' s; grid: down ' +
                    str(list(DOWN_7_3)) + ', up ' + str(list(UP_7_3)) + '; correct: no lost '
-                   'step, no lost lock, >= 15 cycles/s')
+                   'step, no lost lock, >= 5 cycles/s')
     return res
 
 

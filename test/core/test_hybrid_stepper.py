@@ -240,3 +240,33 @@ def test_h5_sewing_machine_loses_no_steps():
     brake = math.degrees((800 * 2 * math.pi / 60) ** 2 / (2 * 4.0 * hsm.K_m / (hsm.J / 4)))
     assert 90.0 < s['upper_turn_deg'][0] and s['upper_turn_deg'][1] < 90.0 + 2 * brake
     assert -2 * brake < s['lower_turn_deg'][0] and s['lower_turn_deg'][1] < 0.0
+
+
+def test_two_windings_heat_by_R_i_squared():
+    """Copper loss of the HSM's two windings is R (i_a^2 + i_b^2), not the 3-phase 3/2 R."""
+    from motor_drive.core.motor_instance import ThermalConfig, WindingThermal
+    cfg = ThermalConfig(enabled=True, alpha=0.0, heat_capacity=40.0, thermal_resistance=8.0)
+    th = WindingThermal(cfg, 0.5, phases=2)
+    for _ in range(1000):
+        th.advance((3.0, 0.0), 0.01)                 # 10 s at 3 A in winding a
+    p = 0.5 * 3.0 ** 2
+    tau = cfg.heat_capacity * cfg.thermal_resistance
+    expected = cfg.T_ambient + p * cfg.thermal_resistance * (1 - math.exp(-10.0 / tau))
+    assert th.T == pytest.approx(expected, rel=1e-3)
+
+
+def test_h3_on_the_real_motor_profile():
+    """
+    The plant richer than the EKF's model (second detent harmonic, Coulomb friction, dead
+    time, sensor errors, a warm winding; config/profiles/real_motor.yaml): the H3 load step
+    is still ridden out within the thesis's 120 ms and the load estimate finds the applied
+    load (here with the dry friction the model lacks) within 10 %.
+    """
+    from motor_drive.core.metrics import summarise_speed
+    from motor_drive.core.scenario import load_scenario, run_in_process
+    from motor_drive.tools.scenarios import resolve_scenario
+    cfg = load_scenario(resolve_scenario('h3'), profile='real_motor')
+    assert cfg.plant.ripple_amplitude > 0 and cfg.load.coulomb > 0 and cfg.plant.dead_time > 0
+    s = summarise_speed(run_in_process(cfg), 2, cfg.load.step_time)
+    assert not s['lock_lost'] and s['load_recovery_s'] < 0.120
+    assert s['final_load_estimate_nm'] == pytest.approx(s['final_load_true_nm'], rel=0.10)
