@@ -42,6 +42,7 @@ setup(
             'motor_drive_benchmark = motor_drive.tools.benchmark:main',
             'motor_drive_standstill = motor_drive.tools.standstill:main',
             'motor_drive_startstop = motor_drive.tools.startstop:main',
+            'motor_drive_lrhc = motor_drive.tools.lrhc:main',
         ],
     },
 )

@@ -1,0 +1,1 @@
+"""Sensor processing on the drive side: compensation of a sensor's systematic error."""

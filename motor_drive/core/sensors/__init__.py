@@ -1,0 +1,1 @@
+"""Position sensors of the plant side: what a real sensor reports of the true angle."""
