@@ -60,10 +60,6 @@ class MotorParams:
         """The model's detent term (amplitude, harmonic h, phase phi): none by default."""
         return (0.0, 0, 0.0)
 
-    @property
-    def speed_unit(self) -> str:
-        return self.position_unit + '/s'
-
     def scaled(self, **factors: float):
         """
         Return a copy with named parameters multiplied by factors (model mismatch);
