@@ -12,6 +12,7 @@
       upset_at: -1.0
       upset_angle: 0.0
     motor:
+      kind: linear_pmsm
       name: ETEL ILD 06-030
       R: 4.43
       L: 0.001

@@ -17,7 +17,8 @@ from motor_drive.core.drive import DriveController, DriveEstimator, STATUS_TRACK
 from motor_drive.core.ekf import EkfConfig
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
-from motor_drive.core.motors import motor_params, plant_motor
+from motor_drive.core.motors import motor_kind, plant_motor
+from motor_drive.core.motors.hybrid_stepper import HybridStepperParams
 from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.lock_monitor import LockMonitorConfig
@@ -147,6 +148,22 @@ class DriveConfig:
         return int(round(self.run.duration / self.inverter.T_s))
 
 
+@dataclasses.dataclass(frozen=True)
+class HsmDriveConfig(DriveConfig):
+    """DriveConfig of a hybrid stepper: its ``motor`` section is Table 7.1's set."""
+
+    motor: HybridStepperParams = HybridStepperParams()
+
+
+# the DriveConfig of each motor kind: its motor section's fields (and the nodes' parameters)
+CONFIG_CLASSES = {'linear_pmsm': DriveConfig, 'hybrid_stepper': HsmDriveConfig}
+
+
+def drive_config_class(kind: str):
+    """The DriveConfig class whose ``motor`` section is that kind's parameter set."""
+    return CONFIG_CLASSES[motor_kind({'kind': kind})]
+
+
 PROFILES = ('exact', 'real_motor')
 
 
@@ -202,9 +219,8 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
         data = _merge(data, {key: unflatten(value)})
     try:
         # the motor's kind picks its parameter set (motors.MOTOR_KINDS)
-        motor = motor_params(data.pop('motor', {}))
-        return from_dict(DriveConfig, data, base=dataclasses.replace(DriveConfig(),
-                                                                     motor=motor))
+        cls = CONFIG_CLASSES[motor_kind(data.get('motor', {}))]
+        return from_dict(cls, data, base=cls())
     except ConfigError as exc:
         raise ConfigError(f'{path}: {exc}') from None
 

@@ -56,7 +56,10 @@ def measurement_to_msg(m: MeasurementSample, frame: str, msg=None) -> Measuremen
 
 
 def measurement_from_msg(msg: Measurement) -> MeasurementSample:
-    i_abc = _finite('measurement.i_abc', msg.i_abc, 3)
+    i_abc = _finite('measurement.i_abc', msg.i_abc)
+    if len(i_abc) not in (2, 3):
+        raise MessageError(f'measurement.i_abc has {len(i_abc)} elements, expected 3 phases '
+                           f'or 2 windings')
     (t, u_dc) = _finite('measurement.t/u_dc', (msg.t, msg.u_dc))
     enc = (msg.encoder_position, msg.encoder_velocity) if msg.encoder_valid else (0.0, 0.0)
     enc = _finite('measurement.encoder', enc)

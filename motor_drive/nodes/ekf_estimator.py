@@ -24,11 +24,11 @@ from sensor_msgs.msg import JointState
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.drive import STATUS_LOST, STATUS_TRACKING
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.scenario import drive_estimator, DriveConfig
+from motor_drive.core.scenario import drive_estimator
 from motor_drive.core.startup import Redetection
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
-from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.params import declare_config, declare_drive_config
 from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS, STATUS
 
 __all__ = ['EkfEstimatorNode', 'EkfEstimatorSettings', 'main']
@@ -63,7 +63,7 @@ class EkfEstimatorNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('ekf_estimator', **kwargs)
-        cfg = declare_config(self, DriveConfig, DriveConfig())
+        _cls, cfg = declare_drive_config(self)
         self.settings = declare_config(self, EkfEstimatorSettings, EkfEstimatorSettings(),
                                        prefix='node.')
         self.estimator = drive_estimator(cfg)

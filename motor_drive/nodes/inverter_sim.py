@@ -33,11 +33,11 @@ from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.scenario import build_blocks, DriveConfig
+from motor_drive.core.scenario import build_blocks
 from motor_drive.core.standstill.mam_physics import MamFrontEnd
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
-from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.params import declare_config, declare_drive_config
 from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP, RESEND_PERIOD, RESULT_QOS, STATUS
 
 __all__ = ['InverterSimNode', 'InverterSimSettings', 'main']
@@ -88,7 +88,7 @@ class InverterSimNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('inverter_sim', **kwargs)
-        self.cfg = declare_config(self, DriveConfig, DriveConfig())
+        _cls, self.cfg = declare_drive_config(self)
         self.settings = declare_config(self, InverterSimSettings, InverterSimSettings(),
                                        prefix='node.')
         self.plant, *_ = build_blocks(self.cfg)

@@ -13,8 +13,10 @@ from rclpy.parameter import Parameter
 
 from motor_drive.core.config import field_specs, flatten, from_dict, to_dict, unflatten
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.motors import MOTOR_KINDS
+from motor_drive.core.scenario import drive_config_class
 
-__all__ = ['declare_config', 'read_config']
+__all__ = ['declare_config', 'declare_drive_config', 'read_config']
 
 
 def _descriptor(name: str, hint, meta: dict, read_only: bool) -> ParameterDescriptor:
@@ -50,6 +52,8 @@ def declare_config(node, cls, default, writable: tuple = (), prefix: str = '',
     """
     defaults = flatten(to_dict(default))
     for name, (hint, meta) in field_specs(cls).items():
+        if node.has_parameter(prefix + name):      # motor.kind, read first
+            continue
         ro = not name.startswith(tuple(writable)) or name in read_only
         node.declare_parameter(prefix + name, defaults[name],
                                _descriptor(prefix + name, hint, meta, ro))
@@ -70,6 +74,22 @@ def declare_config(node, cls, default, writable: tuple = (), prefix: str = '',
         return SetParametersResult(successful=True)
     node.add_on_set_parameters_callback(on_set)
     return cfg
+
+
+def declare_drive_config(node, **kwargs):
+    """
+    The DriveConfig of the motor the parameters name: ``motor.kind`` (read-only, default
+    linear_pmsm) picks the class whose motor section's fields are declared. Returns
+    (class, config).
+    """
+    kind = node.declare_parameter('motor.kind', 'linear_pmsm', ParameterDescriptor(
+        name='motor.kind', read_only=True,
+        description=f'the motor model, one of {sorted(MOTOR_KINDS)}')).value
+    try:
+        cls = drive_config_class(kind)
+    except ConfigError as exc:
+        raise ConfigError(f'parameter {exc}') from None
+    return cls, declare_config(node, cls, cls(), **kwargs)
 
 
 def _lists_to_tuples(data):

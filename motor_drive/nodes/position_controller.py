@@ -22,10 +22,10 @@ from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.profiles import make_profile
-from motor_drive.core.scenario import drive_controller, DriveConfig
+from motor_drive.core.scenario import drive_controller
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
-from motor_drive.nodes.params import declare_config, read_config
+from motor_drive.nodes.params import declare_config, declare_drive_config, read_config
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
 
 __all__ = ['PositionControllerNode', 'PositionControllerSettings', 'main']
@@ -55,9 +55,8 @@ class PositionControllerNode(Node):
         super().__init__('position_controller', **kwargs)
         # gains, limits and the reference profile may be re-tuned at run time; the
         # feedback source may not: the estimator-status trip depends on it
-        self.cfg = declare_config(self, DriveConfig, DriveConfig(),
-                                  writable=('controller.', 'reference.'),
-                                  read_only=('controller.feedback',))
+        self.cfg_class, self.cfg = declare_drive_config(
+            self, writable=('controller.', 'reference.'), read_only=('controller.feedback',))
         self.settings = declare_config(self, PositionControllerSettings,
                                        PositionControllerSettings(), prefix='node.')
         cfg = self.cfg
@@ -84,12 +83,12 @@ class PositionControllerNode(Node):
         self.shift_client = self.create_client(ShiftEstimate, 'ekf_estimator/shift')
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_post_set_parameters_callback(self.on_parameters_set)
-        self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, K_q = '
-                      f'[{self.controller.core.K_q[0]:.1f}, {self.controller.core.K_q[1]:.1f}])')
+        self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, '
+                      f'{self.controller.core.describe()})')
 
     def on_parameters_set(self, _params) -> None:
         """Rebuild controller and profile from the (already validated) new values."""
-        self.cfg = read_config(self, DriveConfig, DriveConfig())
+        self.cfg = read_config(self, self.cfg_class, self.cfg_class())
         old = self.controller
         self.controller = drive_controller(self.cfg)
         # the latched fault, the scenario clock and a homing move in progress go on

@@ -32,13 +32,13 @@ from rclpy.node import Node
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.scenario import config_dir, DriveConfig
+from motor_drive.core.scenario import config_dir
 from motor_drive.core.standstill.dc_alignment import DcAligner
 from motor_drive.core.standstill.mam import ReferenceTable, SEQUENCE
 from motor_drive.core.startup import dc_alignment_result, mam_result
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, make_executor, OK, publish_loop, run
-from motor_drive.nodes.params import declare_config
+from motor_drive.nodes.params import declare_config, declare_drive_config
 from motor_drive.nodes.qos import LOCKSTEP, RESULT_QOS
 
 METHODS = ('mam', 'dc_alignment')
@@ -74,11 +74,14 @@ class StandstillDetectorNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('standstill_detector', **kwargs)
-        self.cfg = declare_config(self, DriveConfig, DriveConfig())
+        _cls, self.cfg = declare_drive_config(self)
         self.settings = declare_config(self, StandstillDetectorSettings,
                                        StandstillDetectorSettings(), prefix='node.')
-        self.table = ReferenceTable.load(config_dir() / 'mam' / self.cfg.startup.table,
-                                         self.cfg.motor.name)
+        # MAM and DC alignment are the linear motor's; the HSM's current pulses run in the
+        # core only so far (issue 9): this detector then offers nothing
+        self.methods = METHODS if self.cfg.motor.kind == 'linear_pmsm' else ()
+        self.table = (ReferenceTable.load(config_dir() / 'mam' / self.cfg.startup.table,
+                                          self.cfg.motor.name) if self.methods else None)
         group = ReentrantCallbackGroup()
         self.front_end = self.create_client(MamMeasure, 'inverter_sim/mam_measure',
                                             callback_group=group)
@@ -94,7 +97,8 @@ class StandstillDetectorNode(Node):
             self._auto = self.create_timer(0.2, self.detect_once, callback_group=group,
                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diag.set(OK, f'ready: table {self.cfg.startup.table} '
-                      f'({len(self.table.positions)} positions)')
+                      f'({len(self.table.positions)} positions)' if self.table is not None
+                      else f'ready: no standstill method for a {self.cfg.motor.kind} here')
 
     def _call(self, client, request, what: str):
         """Call a service of the inverter; raise ConfigError naming what went wrong."""
@@ -259,9 +263,9 @@ class StandstillDetectorNode(Node):
         msg.header.frame_id = self.settings.frame_id
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.method = request.method or 'mam'
-        if msg.method not in METHODS:
+        if msg.method not in self.methods:
             msg.status, msg.reason = StandstillResult.STATUS_FAILED, \
-                f'method {request.method!r} not offered here {METHODS}'
+                f'method {msg.method!r} not offered here {self.methods}'
         elif not self._busy.acquire(blocking=False):
             msg.status, msg.reason = StandstillResult.STATUS_FAILED, 'a detection is running'
         else:

@@ -98,7 +98,7 @@ def read_trace(path, namespace: str = '') -> Trace:
         e, c, dq = (by_topic['estimator_state'][k], by_topic['voltage_command'][k],
                     by_topic['dq_currents'][k])
         d['t'][i] = m.t
-        d['i_abc_meas'][i] = m.i_abc
+        d['i_abc_meas'][i, :len(m.i_abc)] = m.i_abc
         d['u_ab'][i] = m.u_ab
         d['x_true'][i], d['v_true'][i], d['theta_true'][i] = tr.position, tr.velocity, tr.theta_e
         d['i_ab_true'][i] = tr.i_ab

@@ -3,8 +3,9 @@
 std_msgs/Header header
 uint64 k                    # sample index
 float64 t                   # sample time [s] = k * T_s
-float64[3] i_abc            # measured phase currents [A] (noise + ADC quantisation)
-float64[2] i_ab             # Clarke of i_abc, amplitude-invariant (Persson 3.4) [A]
+float64[<=3] i_abc          # measured phase currents [A] (noise + ADC quantisation): a, b, c
+                            # of a 3-phase motor, or the two windings a, b of a stepper
+float64[2] i_ab             # Clarke of i_abc, amplitude-invariant (Persson 3.4), or i_abc [A]
 float64[2] u_ab             # voltage commanded over [k, k+1] [V] (delayed, saturated); dead time
                             # and device drops are not in it: the DSP does not know them
 float64 u_dc                # DC bus voltage [V]

@@ -100,6 +100,23 @@ def test_composed_nodes_give_the_same_trajectory(tmp_path):
                                atol=1e-12)
 
 
+def test_the_hybrid_stepper_runs_through_the_same_nodes(tmp_path, domain_id):
+    """
+    Issue 9 §5: the HSM (two windings, the speed PI cascade, its own motor parameters) through
+    the same four-node graph, on the real-motor plant: the in-process trajectory to 1e-12.
+    """
+    cfg = load_scenario(resolve_scenario('h1'), {'run': {'duration': 0.03}}, 'real_motor')
+    assert cfg.motor.kind == 'hybrid_stepper' and cfg.controller.design == 'pi_speed'
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    graph = read_trace(tmp_path / 'bag')
+    local = run_in_process(cfg)
+    assert np.isnan(graph['i_abc_meas'][:, 2]).all()          # two shunts, no phase c
+    for name in ('x_hat', 'x_true', 'v_true', 'u_ab', 'i_abc_meas'):
+        np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+
+
 def test_realtime_mode_runs_on_the_wall_clock(tmp_path):
     """Real-time mode: the plant free-runs at the configured rate and counts misses."""
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.04}})   # 500 samples

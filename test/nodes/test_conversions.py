@@ -19,13 +19,19 @@ def _meas(**fields):
 
 
 @pytest.mark.parametrize('field,value,text', [
-    ('i_abc', [0.1, 0.2], 'measurement.i_abc has 2 elements, expected 3'),
+    ('i_abc', [0.1], 'measurement.i_abc has 1 elements, expected 3 phases or 2 windings'),
     ('u_ab', [1.0, float('inf')], r'measurement.u_ab\[1\] is inf'),
     ('u_dc', float('nan'), r'measurement.t/u_dc\[1\] is nan'),
 ])
 def test_bad_measurement_fields_are_named(field, value, text):
     with pytest.raises(MessageError, match=text):
         measurement_from_msg(_meas(**{field: value}))
+
+
+def test_two_windings_are_a_measurement_too():
+    """The HSM's two shunts: i_abc carries a and b (issue 9)."""
+    m = measurement_from_msg(_meas(i_abc=[0.5, -0.25], i_ab=[0.5, -0.25]))
+    assert m.i_abc == (0.5, -0.25) == m.i_ab
 
 
 def test_non_finite_estimate_is_treated_as_lost():

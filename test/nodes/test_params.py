@@ -52,12 +52,14 @@ def test_invalid_change_is_rejected_with_the_reason(context):
         node.destroy_node()
 
 
-def test_shipped_params_file_is_the_generated_one(tmp_path):
-    """config/nodes/sensorless_linear.yaml stays in step with the L-E2 start-up scenario."""
-    cfg = load_scenario(resolve_scenario('l_e2_startup'))
+@pytest.mark.parametrize('scenario, shipped', [('l_e2_startup', 'sensorless_linear.yaml'),
+                                               ('h1', 'sensorless_hsm.yaml')])
+def test_shipped_params_file_is_the_generated_one(tmp_path, scenario, shipped):
+    """The launch params files stay in step with their scenarios (linear motor, HSM)."""
+    cfg = load_scenario(resolve_scenario(scenario))
     fresh = tmp_path / 'p.yaml'
     write_params(cfg, fresh, autostart=True)
-    shipped = CONFIG / 'nodes' / 'sensorless_linear.yaml'
+    shipped = CONFIG / 'nodes' / shipped
     assert yaml.safe_load(shipped.read_text()) == yaml.safe_load(fresh.read_text())
 
 

@@ -132,6 +132,10 @@ class PositionController:
         self.pi_q = PiController(model.L * w, model.R * w, T_s, cfg.e_freeze)
         self._saturated = False
 
+    def describe(self) -> str:
+        """One line on the design, for the node's ready message."""
+        return f'LQ position loop, K_q = [{self.K_q[0]:.1f}, {self.K_q[1]:.1f}]'
+
     def reset(self) -> None:
         """Clear the integrators (after a fault or before enabling)."""
         self.pi_d.reset()

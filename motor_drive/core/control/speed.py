@@ -48,6 +48,10 @@ class SpeedController:
         self._saturated = False
         self._i_limited = False
 
+    def describe(self) -> str:
+        """One line on the design, for the node's ready message."""
+        return f'speed PI cascade (Persson Table 7.2), psi = {self.cfg.psi:g} deg el'
+
     def reset(self) -> None:
         """Clear the integrators (after a fault or before enabling)."""
         for pi in (self.pi_d, self.pi_q, self.pi_w):

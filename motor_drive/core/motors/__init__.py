@@ -5,7 +5,7 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.motors.hybrid_stepper import HybridStepper, HybridStepperParams
 from motor_drive.core.motors.linear_pmsm import LinearPmsm, LinearPmsmParams
 
-__all__ = ['MOTOR_KINDS', 'motor_params', 'plant_motor']
+__all__ = ['MOTOR_KINDS', 'motor_kind', 'motor_params', 'plant_motor']
 
 # kind (the ``motor.kind`` key of a config/motors file) -> (parameter set, plant motor)
 MOTOR_KINDS = {
@@ -16,11 +16,15 @@ MOTOR_KINDS = {
 
 def motor_params(data: dict, prefix: str = 'motor.'):
     """Build the parameter set a ``motor`` mapping names with its ``kind`` (strictly)."""
-    data = dict(data)
-    kind = data.pop('kind', 'linear_pmsm')
+    return from_dict(MOTOR_KINDS[motor_kind(data, prefix)][0], data, prefix)
+
+
+def motor_kind(data: dict, prefix: str = 'motor.') -> str:
+    """The ``kind`` of a motor mapping (linear_pmsm when absent), checked."""
+    kind = data.get('kind', 'linear_pmsm')
     if kind not in MOTOR_KINDS:
         raise ConfigError(f'{prefix}kind = {kind!r}: must be one of {sorted(MOTOR_KINDS)}')
-    return from_dict(MOTOR_KINDS[kind][0], data, prefix)
+    return kind
 
 
 def plant_motor(params):

@@ -23,12 +23,13 @@ COGGING_HARMONIC = 4      # Persson (7.3): sin(4 theta_e + phi), four detents pe
 class HybridStepperParams(MotorParams):
     """Physical data of a 2-phase hybrid stepper; defaults are Persson Table 7.1 (p. 164)."""
 
-    kind = 'hybrid_stepper'
     phases = 2
     position_unit = 'rad'
     force_factor = 1.0        # Persson (7.3): torque K_m i_q, two phases
     inertia_field = 'J'
 
+    kind: str = dataclasses.field(default='hybrid_stepper', metadata=spec(
+        choices=('hybrid_stepper',), doc='the motor model (motors.MOTOR_KINDS)'))
     name: str = 'Sonceboz 6600-20'
     R: float = dataclasses.field(default=0.50, metadata=spec(
         'ohm', gt=0.0, le=1e3, source='Persson Table 7.1', doc='phase resistance'))

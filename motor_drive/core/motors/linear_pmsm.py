@@ -26,11 +26,12 @@ class LinearPmsmParams(MotorParams):
     30-140 mm, so 0-200 mm is assumed (not given in the thesis).
     """
 
-    kind = 'linear_pmsm'
     phases = 3
     position_unit = 'm'
     force_factor = 1.5        # Persson (6.9): 3/2 K_m, amplitude-invariant Clarke
 
+    kind: str = dataclasses.field(default='linear_pmsm', metadata=spec(
+        choices=('linear_pmsm',), doc='the motor model (motors.MOTOR_KINDS)'))
     name: str = 'ETEL ILD 06-030'
     R: float = dataclasses.field(default=4.43, metadata=spec(
         'ohm', gt=0.0, le=1e3, source='Persson Table 6.1', doc='phase resistance'))

@@ -29,12 +29,11 @@ class MotorParams:
     What a motor's parameter set offers the rest of the core (documentation and defaults;
     the parameter sets are frozen dataclasses that inherit these properties).
 
-    Fields every set has: ``name``, ``R`` (ohm), ``L`` (H), ``K_m`` (V s per unit of position),
+    Fields every set has: ``kind`` (its key in motors.MOTOR_KINDS), ``name``, ``R`` (ohm), ``L`` (H), ``K_m`` (V s per unit of position),
     ``K_f`` (viscous friction per unit of speed), ``pole_period`` (position of one electrical
     period), ``x_min``/``x_max`` (end stops; infinite for a rotary motor).
     """
 
-    kind = ''               # 'linear_pmsm' or 'hybrid_stepper'
     phases = 3              # 3 (star, Clarke) or 2 (orthogonal windings a, b)
     position_unit = 'm'     # 'm' or 'rad'
     force_factor = 1.5      # k_F: force or torque per q-axis ampere is k_F K_m

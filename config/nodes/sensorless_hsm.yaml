@@ -1,0 +1,214 @@
+# Generated from scenario H1 by motor_drive_suite --write-params.
+/**:
+  ros__parameters:
+    run:
+      name: H1
+      description: HSM start-up 0 -> 1000 rpm, speed PI cascade of Table 7.2, sensorless
+      duration: 0.12
+      seed: 71
+      x0: 0.0
+      estimate_offset: 0.0
+      upset_at: -1.0
+      upset_angle: 0.0
+    motor:
+      kind: hybrid_stepper
+      name: Sonceboz 6600-20
+      R: 0.5
+      L: 0.00126
+      K_m: 0.099
+      K_f: 0.00032
+      K_C: 0.035
+      cogging_phase: 0.0
+      J: 3.0e-05
+      pole_pairs: 50
+    inverter:
+      T_s: 4.0e-05
+      u_dc: 40.0
+      voltage_margin: 0.95
+      substeps: 4
+    sensor:
+      noise_std: 0.05
+      adc_bits: 12
+      adc_full_scale: 10.0
+      encoder_resolution: 0.0
+    load:
+      constant: 0.0
+      spring_F0: 0.0
+      spring_k: 0.0
+      spring_x0: 0.0
+      viscous: 0.0
+      coulomb: 0.0
+      coulomb_v_eps: 0.001
+      step_time: -1.0
+      step_peak: 0.0
+      step_level: 0.0
+      step_rise: 0.0005
+      step_decay: 0.001
+    ekf:
+      R1:
+      - 15.0
+      - 15.0
+      - 0.0001
+      - 1.0e-05
+      - 1.0e-06
+      R2:
+      - 0.05
+      - 0.05
+      convention: L
+      implementation: fast
+      discretisation: euler
+      estimate_resistance: false
+      resistance_std: 3.0
+      resistance_walk: 150.0
+      inverter_drop: 0.0
+      inverter_fade: 0.1
+    monitor:
+      innovation_max: 1.0
+      innovation_samples: 250
+      v_max: 500.0
+      travel_margin: 0.01
+      observable_speed: 3.0
+    controller:
+      Q1:
+      - 62.1
+      - 242000.0
+      Q2: 1.0
+      i_max: 4.0
+      current_bandwidth: 3000.0
+      e_freeze: 8.0
+      hold_current: 1.5
+      hold_window: 0.002
+      feedback: estimate
+      load_feedforward: false
+      design: pi_speed
+      speed:
+        current_kp: 20.0
+        current_ki: 0.04
+        speed_kp: 0.005
+        speed_ki: 8.0e-06
+        current_freeze: 2.0
+        speed_freeze: 10000.0
+        psi: 0.0
+    reference:
+      kind: step
+      positions:
+      - 0.0
+      - 104.72
+      t_start: 0.0
+      period: 0.1
+      v_max: 1.0
+      a_max: 20.0
+    model_error:
+      L: 1.0
+      R: 1.0
+      K_m: 1.0
+      K_f: 1.0
+      m: 1.0
+      T_s: 1.0
+      K_C: 1.0
+    plant:
+      R: 1.0
+      L: 1.0
+      K_m: 1.0
+      K_f: 1.0
+      m: 1.0
+      thermal:
+        enabled: false
+        T_initial: 20.0
+        T_ambient: 20.0
+        T_ref: 20.0
+        alpha: 0.00393
+        heat_capacity: 60.0
+        thermal_resistance: 1.85
+      dead_time: 0.0
+      device_drop: 0.0
+      dead_time_current: 0.05
+      current_offset:
+      - 0.0
+      - 0.0
+      - 0.0
+      current_gain:
+      - 1.0
+      - 1.0
+      - 1.0
+      ripple_amplitude: 0.0
+      ripple_period: 0.0
+      ripple_phase: 0.0
+    startup:
+      method: known
+      table: etel_ild_06-030.csv
+      frequency: 350000.0
+      i_hat: 0.01
+      measurement_time: 0.001
+      min_polarity_margin: 1.5
+      max_spread_deg: 15.0
+      mam_seed: 0
+      homing: false
+      homing_speed: 0.2
+      homing_current: 1.5
+      homing_timeout: 4.0
+      redetect: false
+      redetect_attempts: 5
+      pulse_estimate: table
+      pulse_table: sonceboz_6600_20.csv
+      pulse_voltage: 40.0
+      pulse_time: 0.0001
+      pulse_slot: 0.001
+      redetect_delay: 0.1
+    mam:
+      L_e: 2.0e-06
+      imbalance:
+      - 1.2e-06
+      - -8.0e-07
+      - 5.0e-07
+      irregularity: 0.15
+      first_harmonic: 0.08
+      polarity: 0.25
+      offset: 0.02
+      noise_std: 0.0002
+      f_resonance: 350000.0
+      damping: 0.35
+      f_highpass: 40000.0
+      magnet_seed: 7
+    pulses:
+      magnet_flux: 0.0012
+      saturation_flux: 0.008
+      remanence: 0.00045
+      spread: 0.1
+      angle_spread: 5.5
+      noise_std: 0.01
+      saturation_current: 9.5
+      spread_seed: 11
+    dc_alignment:
+      current: 2.0
+      angle_1: 1.5707963267948966
+      angle_2: 0.0
+      step_time: 1.5
+      ramp_time: 0.2
+      current_bandwidth: 3000.0
+/**/inverter_sim:
+  ros__parameters:
+    use_sim_time: false
+    node:
+      mode: lockstep
+      realtime_rate: 1000.0
+      autostart: true
+      recorder: false
+      require_standstill: false
+/**/ekf_estimator:
+  ros__parameters:
+    use_sim_time: true
+    node:
+      recorder: false
+      require_standstill: false
+/**/position_controller:
+  ros__parameters:
+    use_sim_time: true
+    node:
+      recorder: false
+/**/standstill_detector:
+  ros__parameters:
+    use_sim_time: true
+    node:
+      recorder: false
+      detect_on_start: false
