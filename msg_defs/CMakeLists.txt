@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StandstillResult.msg"
   "srv/ResetEstimator.srv"
   "srv/MamMeasure.srv"
+  "srv/PulseMeasure.srv"
   "srv/Detect.srv"
   "srv/ShiftEstimate.srv"
   "srv/CommandAuthority.srv"

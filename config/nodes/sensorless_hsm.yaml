@@ -135,7 +135,7 @@
       ripple_period: 0.0
       ripple_phase: 0.0
     startup:
-      method: known
+      method: pulses
       table: etel_ild_06-030.csv
       frequency: 350000.0
       i_hat: 0.01
@@ -194,13 +194,13 @@
       realtime_rate: 1000.0
       autostart: true
       recorder: false
-      require_standstill: false
+      require_standstill: true
 /**/ekf_estimator:
   ros__parameters:
     use_sim_time: true
     node:
       recorder: false
-      require_standstill: false
+      require_standstill: true
 /**/position_controller:
   ros__parameters:
     use_sim_time: true
@@ -211,4 +211,4 @@
     use_sim_time: true
     node:
       recorder: false
-      detect_on_start: false
+      detect_on_start: true

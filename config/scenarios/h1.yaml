@@ -1,7 +1,7 @@
 # Persson §7.6.1, Figs 7.6-7.7 (H1): sensorless start-up of the hybrid stepper, the speed
 # reference steps 0 -> 1000 rpm (104.72 rad/s) at t = 0. Thesis: current at its 4 A limit
 # while accelerating, i_d ~ 0 after the first 20 ms, 1000 rpm within the 0.12 s window.
-# The start angle is known here (startup.method known); the current pulses of §5.3 follow.
+# The start angle comes from the current pulses of §5.3 (S-HSM2 table), as in the thesis.
 motor_file: sonceboz_6600_20.yaml
 run:
   name: H1
@@ -31,3 +31,5 @@ reference:
   kind: step
   positions: [0.0, 104.72]   # rad/s: 0 -> 1000 rpm
   t_start: 0.0
+startup:
+  method: pulses

@@ -22,7 +22,7 @@ import math
 import time
 
 from motor_drive_msgs.msg import Measurement, PlantTruth, StandstillResult, VoltageCommand
-from motor_drive_msgs.srv import CommandAuthority, MamMeasure
+from motor_drive_msgs.srv import CommandAuthority, MamMeasure, PulseMeasure
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
@@ -35,6 +35,7 @@ from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import build_blocks
 from motor_drive.core.standstill.mam_physics import MamFrontEnd
+from motor_drive.core.standstill.pulse_physics import PulseFrontEnd
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
 from motor_drive.nodes.params import declare_config, declare_drive_config
@@ -132,6 +133,12 @@ class InverterSimNode(Node):
             self.mam = MamFrontEnd(self.cfg.mam, self.cfg.motor.pole_period,
                                    np.random.default_rng([seed, 7]))
             self.create_service(MamMeasure, '~/mam_measure', self.on_mam_measure)
+        if self.cfg.motor.kind == 'hybrid_stepper':
+            # the HSM's current pulses (Persson §5.3), the same stream as in-process
+            seed = self.cfg.startup.mam_seed or self.cfg.run.seed
+            self.pulses = PulseFrontEnd(self.cfg.pulses, self.plant.model.params,
+                                        np.random.default_rng([seed, 7]))
+            self.create_service(PulseMeasure, '~/pulse_measure', self.on_pulse_measure)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.05, self.watchdog, clock=steady)
         if self.settings.mode == 'realtime':
@@ -212,6 +219,27 @@ class InverterSimNode(Node):
             resp.success, resp.message = True, ''
             if abs(resp.amplitude) >= rail:
                 resp.success, resp.message = False, f'reading saturated at {rail} V'
+        return resp
+
+    def on_pulse_measure(self, req, resp):
+        """One current pulse on the simulated HSM (core.standstill.pulse_physics)."""
+        resp.success, resp.peak_current = False, float('nan')
+        if req.source != self.owner:
+            resp.message = (f'{req.source or "(no source)"} does not hold the command '
+                            f'authority ({self.owner} does): claim it first')
+        elif req.phase not in ('a', 'b') or req.sign not in (1, -1):
+            resp.message = f'phase {req.phase!r} / sign {req.sign} invalid (a|b, +-1)'
+        elif not (math.isfinite(req.voltage) and 0 < req.voltage <= self.cfg.inverter.u_dc
+                  and math.isfinite(req.duration) and 0 < req.duration <= 0.01):
+            resp.message = (f'voltage {req.voltage} V / duration {req.duration} s out of '
+                            f'range (0 .. {self.cfg.inverter.u_dc} V, 0 .. 0.01 s)')
+        else:
+            try:
+                resp.peak_current = self.plant.pulse_measure(self.pulses, req.phase, req.sign,
+                                                             req.voltage, req.duration)
+                resp.success, resp.message = True, ''
+            except ConfigError as exc:            # turning
+                resp.message = str(exc)
         return resp
 
     def on_start(self, _request, response):

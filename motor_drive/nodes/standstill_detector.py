@@ -22,7 +22,7 @@ import threading
 import time
 
 from motor_drive_msgs.msg import Measurement, StandstillResult, VoltageCommand
-from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure
+from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure, PulseMeasure
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
@@ -35,7 +35,9 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import config_dir
 from motor_drive.core.standstill.dc_alignment import DcAligner
 from motor_drive.core.standstill.mam import ReferenceTable, SEQUENCE
-from motor_drive.core.startup import dc_alignment_result, mam_result
+from motor_drive.core.standstill import pulses
+from motor_drive.core.standstill.pulses import PulseTable
+from motor_drive.core.startup import dc_alignment_result, mam_result, pulses_result
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, make_executor, OK, publish_loop, run
 from motor_drive.nodes.params import declare_config, declare_drive_config
@@ -77,14 +79,22 @@ class StandstillDetectorNode(Node):
         _cls, self.cfg = declare_drive_config(self)
         self.settings = declare_config(self, StandstillDetectorSettings,
                                        StandstillDetectorSettings(), prefix='node.')
-        # MAM and DC alignment are the linear motor's; the HSM's current pulses run in the
-        # core only so far (issue 9): this detector then offers nothing
-        self.methods = METHODS if self.cfg.motor.kind == 'linear_pmsm' else ()
-        self.table = (ReferenceTable.load(config_dir() / 'mam' / self.cfg.startup.table,
-                                          self.cfg.motor.name) if self.methods else None)
+        # MAM and DC alignment are the linear motor's, current pulses the HSM's (§5.3)
+        st = self.cfg.startup
+        if self.cfg.motor.kind == 'linear_pmsm':
+            self.methods = METHODS
+            self.table = ReferenceTable.load(config_dir() / 'mam' / st.table,
+                                             self.cfg.motor.name)
+        else:
+            self.methods = ('pulses',)
+            self.table = (PulseTable.load(config_dir() / 'pulses' / st.pulse_table,
+                                          self.cfg.motor.name)
+                          if st.pulse_estimate == 'table' else None)
         group = ReentrantCallbackGroup()
         self.front_end = self.create_client(MamMeasure, 'inverter_sim/mam_measure',
                                             callback_group=group)
+        self.pulse_front_end = self.create_client(PulseMeasure, 'inverter_sim/pulse_measure',
+                                                  callback_group=group)
         self.authority = self.create_client(CommandAuthority, 'inverter_sim/command_authority',
                                             callback_group=group)
         self.pub = self.create_publisher(StandstillResult, 'standstill_result', RESULT_QOS)
@@ -96,9 +106,9 @@ class StandstillDetectorNode(Node):
             # inverter publishes only once the loop runs, after this detection
             self._auto = self.create_timer(0.2, self.detect_once, callback_group=group,
                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.diag.set(OK, f'ready: table {self.cfg.startup.table} '
-                      f'({len(self.table.positions)} positions)' if self.table is not None
-                      else f'ready: no standstill method for a {self.cfg.motor.kind} here')
+        points = (len(getattr(self.table, 'positions', getattr(self.table, 'theta', ())))
+                  if self.table is not None else 0)
+        self.diag.set(OK, f'ready: {", ".join(self.methods)}, table of {points} points')
 
     def _call(self, client, request, what: str):
         """Call a service of the inverter; raise ConfigError naming what went wrong."""
@@ -148,6 +158,24 @@ class StandstillDetectorNode(Node):
             self._claim(False, source=source)
         except ConfigError as exc:          # the lease still ends it
             self.diag.set(ERROR, f'could not give the command authority back: {exc}')
+
+    def _pulse(self, phase: str, sign: int, u: float, duration: float) -> float:
+        """One current pulse through the inverter (Persson §5.3)."""
+        req = PulseMeasure.Request(source=self.get_name(), phase=phase, sign=sign, voltage=u,
+                                   duration=duration)
+        return self._call(self.pulse_front_end, req,
+                          f'pulse ({phase}, {sign:+d})').peak_current
+
+    def _pulses(self):
+        """The §5.3 sequence, holding the command authority meanwhile."""
+        st = self.cfg.startup
+        try:
+            self._claim(True)
+            peaks = pulses.run_pulses(self._pulse, st.pulse_voltage, st.pulse_time)
+        finally:
+            self._release()
+        return pulses_result(st, peaks, self.table, self.cfg.drive_model,
+                             self.cfg.pulses.saturation_current)
 
     def _measure_all(self) -> dict:
         """The six measurements of (5.12), holding the command authority meanwhile."""
@@ -254,15 +282,16 @@ class StandstillDetectorNode(Node):
 
     def detect_once(self) -> None:
         """The start-up sequence without an orchestrator: one detection at power-on."""
-        if self.front_end.service_is_ready():
+        client = self.pulse_front_end if self.methods == ('pulses',) else self.front_end
+        if client.service_is_ready():
             self._auto.cancel()
-            self.on_detect(Detect.Request(method='mam'), Detect.Response())
+            self.on_detect(Detect.Request(method=self.methods[0]), Detect.Response())
 
     def on_detect(self, request, response):
         msg = StandstillResult()
         msg.header.frame_id = self.settings.frame_id
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.method = request.method or 'mam'
+        msg.method = request.method or self.methods[0]
         if msg.method not in self.methods:
             msg.status, msg.reason = StandstillResult.STATUS_FAILED, \
                 f'method {msg.method!r} not offered here {self.methods}'
@@ -273,6 +302,8 @@ class StandstillDetectorNode(Node):
                 if msg.method == 'mam':
                     r = mam_result(self.cfg.startup, self._measure_all(), self.table,
                                    self.cfg.drive_model)
+                elif msg.method == 'pulses':
+                    r = self._pulses()
                 else:
                     r = self._align()
                 msg.status = (StandstillResult.STATUS_SUCCEEDED if r.ok
@@ -290,7 +321,7 @@ class StandstillDetectorNode(Node):
         if msg.status == StandstillResult.STATUS_FAILED:
             self.diag.set(ERROR, f'detection failed: {msg.reason}')
         else:
-            self.diag.set(OK, f'detected {1e3 * msg.position:.2f} mm '
+            self.diag.set(OK, f'detected {msg.position:.5f} {self.cfg.motor.position_unit} '
                           f'(theta_e {msg.theta_e:.3f} rad)')
         self.pub.publish(msg)
         response.result = msg

@@ -1,6 +1,7 @@
 """summary.json, the PNG plot and the short printed report of a run."""
 
 import json
+import math
 import pathlib
 
 import numpy as np
@@ -48,9 +49,9 @@ def format_report(name: str, summary: dict) -> str:
     return '\n'.join(lines)
 
 
-def startup_summary(r, x0: float) -> dict:
+def startup_summary(r, x0: float, unit: str = 'm') -> dict:
     """The start-up's entry of summary.json from a core.startup.StartupResult."""
-    return {'true_x0_m': x0, 'method': r.method, 'ok': r.ok, 'reason': r.reason,
+    return {'true_x0_m': x0, 'unit': unit, 'method': r.method, 'ok': r.ok, 'reason': r.reason,
             'position_m': r.position,
             'position_std_m': r.position_std, 'theta_e_rad': r.theta_e,
             'polarity_resolved': r.polarity_resolved, 'measurements': r.measurements,
@@ -59,13 +60,16 @@ def startup_summary(r, x0: float) -> dict:
 
 
 def format_startup(su: dict) -> str:
-    """One line on the start-up of a run (``summary['startup']``)."""
+    """One line on the start-up of a run (``summary['startup']``; positions m, or rad)."""
     state = 'ok' if su['ok'] else 'REFUSED: ' + su['reason']
     homing = (f'; homing {su["homing_s"]:.3f} s' if su.get('homing_s') else '')
-    return (f'start-up ({su["method"]}): {state}; detected {1e3 * su["position_m"]:.2f} mm '
-            f'+- {1e3 * su["position_std_m"]:.2f} mm, theta_e {su["theta_e_rad"]:.3f} rad, '
-            f'{su["measurements"]} measurements, {1e3 * su["duration_s"]:.0f} ms{homing} '
-            f'(true start {1e3 * su["true_x0_m"]:.2f} mm)')
+    # the *_m keys hold the motor's unit of position: m, or rad for the rotary HSM
+    scale, unit = (1e3, 'mm') if su.get('unit', 'm') == 'm' else (180.0 / math.pi, 'deg')
+    return (f'start-up ({su["method"]}): {state}; detected {scale * su["position_m"]:.2f} '
+            f'{unit} +- {scale * su["position_std_m"]:.2f} {unit}, theta_e '
+            f'{su["theta_e_rad"]:.3f} rad, {su["measurements"]} measurements, '
+            f'{1e3 * su["duration_s"]:.0f} ms{homing} (true start '
+            f'{scale * su["true_x0_m"]:.2f} {unit})')
 
 
 def plot(trace, path, title: str, motor=None, speed: bool = False) -> None:

@@ -49,7 +49,7 @@ def run_one(name: str, out_root: pathlib.Path, overrides: dict, make_plot: bool,
     simulated = (trace.n + trace.start_up_samples) * cfg.inverter.T_s
     extra = {'wall_time_s': wall, 'realtime_factor': simulated / wall}
     if trace.startup is not None:
-        extra['startup'] = startup_summary(trace.startup, cfg.run.x0)
+        extra['startup'] = startup_summary(trace.startup, cfg.run.x0, cfg.motor.position_unit)
     extra['profile'] = profile
     out = out_root / (path.stem if profile == 'exact' else f'{path.stem}.{profile}')
     return write_report(trace, out, cfg, extra, make_plot)

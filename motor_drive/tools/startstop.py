@@ -113,12 +113,13 @@ def _until_finished(watcher, procs, timeout: float) -> str:
 
 
 def trial_launch(domain_id: int, scratch: pathlib.Path, extra=('-p', 'run.duration:=0.02'),
-                 timeout: float = 900.0) -> dict:
+                 timeout: float = 900.0, params: pathlib.Path = SHIPPED_PARAMS) -> dict:
     """The four nodes as the launch file starts them (plus ``extra`` arguments, e.g. a
-    shorter run); the drive must start by itself."""
+    shorter run), with the shipped params file or ``params``; the drive must start by
+    itself."""
     watcher = Watcher(domain_id)
     env = ros_environment(domain_id)
-    procs = [subprocess.Popen(launch_arguments(name, SHIPPED_PARAMS, scratch, extra),
+    procs = [subprocess.Popen(launch_arguments(name, params, scratch, extra),
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               start_new_session=True) for name in LAUNCH_NODES]
     t0 = time.monotonic()

@@ -47,7 +47,7 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
     if autostart and method == 'dc_alignment':
         raise ConfigError('startup.method = dc_alignment is orchestrated by '
                           'motor_drive_suite; the launch params support known and mam')
-    launch_startup = autostart and method == 'mam'
+    launch_startup = autostart and method in ('mam', 'pulses')
     recorder = not autostart
     # node settings per node: every node refuses parameters it does not know
     node = {
@@ -188,7 +188,7 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     if su and 'duration_s' in su:
         # the start-up's samples: the DC alignment's (commanded by the detector), homing's
         in_loop = su['duration_s'] if method == 'dc_alignment' else 0.0
-        su.update(true_x0_m=cfg.run.x0,
+        su.update(true_x0_m=cfg.run.x0, unit=cfg.motor.position_unit,
                   homing_s=trace.start_up_samples * cfg.inverter.T_s - in_loop)
     inverter = read_diagnostics(bag).get('/inverter_sim', (0, '', {}))[2]
     extra = {'completed': result['completed'], 'stop_reason': result['reason'],

@@ -53,6 +53,23 @@ def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     assert _owners(tmp_path / 'bag') == ['position_controller'] + handovers
 
 
+def test_hsm_pulse_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
+    """
+    Issue 9 §3: the HSM's current pulses through inverter_sim's ~/pulse_measure, served by
+    the same standstill_detector, the EKF initialised from its result, then H1: the
+    detected angle and the trajectory equal in-process to 1e-12.
+    """
+    cfg = load_scenario(resolve_scenario('h1'), {'run': {'duration': 0.02, 'x0': 1.234},
+                                                 'startup': {'method': 'pulses'}})
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    local = run_in_process(cfg)
+    assert summary['startup']['ok'] and summary['startup']['method'] == 'pulses'
+    assert summary['startup']['theta_e_rad'] == local.startup.theta_e
+    graph = read_trace(tmp_path / 'bag')
+    np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
+
+
 def test_dc_alignment_through_the_graph_equals_in_process(tmp_path, domain_id):
     """The detector commands the loop (start_up samples); estimator and controller wait."""
     cfg = load_scenario(resolve_scenario('l_e2_startup'), {

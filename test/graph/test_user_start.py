@@ -33,6 +33,18 @@ def test_the_launch_file_arguments_start_the_drive(domain_id, tmp_path):
     assert r['detected']
 
 
+def test_the_hsm_launch_params_start_the_drive(domain_id, tmp_path):
+    """
+    The launch file with the HSM's params file (issue 9 §5): the detector's current pulses
+    at power-on, the EKF initialised from them, H1 runs to its end by itself.
+    """
+    params = startstop.SHIPPED_PARAMS.parent / 'sensorless_hsm.yaml'
+    r = startstop.trial_launch(domain_id, tmp_path, ('-p', 'run.duration:=0.01'),
+                               params=params)
+    assert r['ok'], r['why']
+    assert r['detected'], 'no successful standstill_result: the pulses did not run'
+
+
 def test_hand_started_nodes_start_and_stop_on_sigint(domain_id, tmp_path):
     """Four background jobs of a non-interactive shell (SIGINT inherited ignored)."""
     r = startstop.trial_shell(domain_id, tmp_path, {'duration': 0.02, 'x0': 0.01})
