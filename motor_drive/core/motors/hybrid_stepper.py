@@ -9,6 +9,7 @@ the rotor angle theta_m (rad), speed Omega (rad/s).
 """
 
 import dataclasses
+import functools
 import math
 
 from motor_drive.core.config import check_fields, spec
@@ -60,16 +61,16 @@ class HybridStepperParams(MotorParams):
         """Rotor angle of one electrical period, 2 pi / pole pairs (rad)."""
         return 2.0 * math.pi / self.pole_pairs
 
-    @property
+    @functools.cached_property
     def p(self) -> float:
         """theta_e = 50 theta_m, Persson (7.4)."""
         return float(self.pole_pairs)
 
-    @property
+    @functools.cached_property
     def inertia(self) -> float:
         return self.J
 
-    @property
+    @functools.cached_property
     def detent(self) -> tuple:
         return (self.K_C, COGGING_HARMONIC, self.cogging_phase)
 

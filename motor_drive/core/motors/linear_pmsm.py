@@ -9,6 +9,7 @@ stator-frame model (``motors.stator_frame``) with k_F = 3/2, J = m and no detent
 """
 
 import dataclasses
+import functools
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
@@ -55,7 +56,7 @@ class LinearPmsmParams(MotorParams):
         if self.x_max <= self.x_min:
             raise ConfigError(f'x_max = {self.x_max} m must be > x_min = {self.x_min} m')
 
-    @property
+    @functools.cached_property
     def inertia(self) -> float:
         """The moving mass m (kg)."""
         return self.m

@@ -19,6 +19,7 @@ motor). The EKF, the LQ design, the current loops and the plant take any ``Motor
 
 import copy
 import dataclasses
+import functools
 import math
 
 __all__ = ['MotorParams', 'MotorModel', 'StatorFrameMotor', 'derivatives']
@@ -27,11 +28,13 @@ __all__ = ['MotorParams', 'MotorModel', 'StatorFrameMotor', 'derivatives']
 class MotorParams:
     """
     What a motor's parameter set offers the rest of the core (documentation and defaults;
-    the parameter sets are frozen dataclasses that inherit these properties).
+    the parameter sets are frozen dataclasses that inherit these properties, cached: the
+    EKF reads them every sample).
 
-    Fields every set has: ``kind`` (its key in motors.MOTOR_KINDS), ``name``, ``R`` (ohm), ``L`` (H), ``K_m`` (V s per unit of position),
-    ``K_f`` (viscous friction per unit of speed), ``pole_period`` (position of one electrical
-    period), ``x_min``/``x_max`` (end stops; infinite for a rotary motor).
+    Fields every set has: ``kind`` (its key in motors.MOTOR_KINDS), ``name``, ``R`` (ohm),
+    ``L`` (H), ``K_m`` (V s per unit of position), ``K_f`` (viscous friction per unit of
+    speed), ``pole_period`` (position of one electrical period), ``x_min``/``x_max`` (end
+    stops; infinite for a rotary motor).
     """
 
     phases = 3              # 3 (star, Clarke) or 2 (orthogonal windings a, b)
@@ -39,22 +42,22 @@ class MotorParams:
     force_factor = 1.5      # k_F: force or torque per q-axis ampere is k_F K_m
     inertia_field = 'm'     # the field that holds the inertia
 
-    @property
+    @functools.cached_property
     def p(self) -> float:
         """Electrical angle per unit of position, theta_e = p pos (rad/m or rad/rad)."""
         return 2.0 * math.pi / self.pole_period
 
-    @property
+    @functools.cached_property
     def inertia(self) -> float:
         """Moving mass (kg) or rotor inertia (kg m^2)."""
         raise NotImplementedError
 
-    @property
+    @functools.cached_property
     def force_constant(self) -> float:
         """Force (N) or torque (N m) per q-axis ampere, k_F K_m."""
         return self.force_factor * self.K_m
 
-    @property
+    @functools.cached_property
     def detent(self) -> tuple:
         """The model's detent term (amplitude, harmonic h, phase phi): none by default."""
         return (0.0, 0, 0.0)
