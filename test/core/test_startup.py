@@ -76,6 +76,20 @@ def test_homing_finds_the_pole_pair_that_mam_missed(cfg):
     np.testing.assert_allclose(homed['x_hat'][0, 3], homed['x_true'][0], atol=1e-3)
 
 
+@pytest.mark.parametrize('x0', [0.005, 0.01, 0.05])
+def test_homing_ends_soon_after_the_glider_reaches_the_stop(cfg, x0):
+    """
+    The stall is declared on the mean speed over the 20 ms window: homing takes the travel
+    at homing_speed (x0 / 0.2 m/s, the closed form) plus about that window, never the up to
+    0.9 s the speed estimate's noise held a per-sample rule off at the stop.
+    """
+    start = dataclasses.replace(cfg.run, x0=x0)
+    trace = run_in_process(dataclasses.replace(cfg, run=start))
+    travel = x0 / cfg.startup.homing_speed
+    assert trace.startup.ok
+    assert travel < trace.startup.homing_duration < 2.0 * (travel + 0.02) + 0.03
+
+
 def test_homing_without_a_stall_keeps_the_drive_off(cfg):
     """A homing move that finds no end stop in time trips the drive, and says why."""
     short = dataclasses.replace(cfg, startup=dataclasses.replace(cfg.startup,
