@@ -179,6 +179,30 @@
       noise_std: 0.01
       saturation_current: 9.5
       spread_seed: 11
+    mrps:
+      enabled: false
+      name: MRPS (Zhou 2018)
+      offset: 5.0
+      amplitudes:
+      - 0.35
+      - 0.25
+      - 0.06
+      - 0.15
+      - 0.03
+      - 0.02
+      - 0.02
+      - 0.015
+      - 0.01
+      - 0.01
+      extra_orders:
+      - 12.0
+      - 16.0
+      extra_amplitudes:
+      - 0.008
+      - 0.006
+      noise_std: 0.02
+      bits: 14
+      phase_seed: 17
     dc_alignment:
       current: 2.0
       angle_1: 1.5707963267948966

@@ -37,6 +37,7 @@ class MeasurementSample:
     encoder_position: float
     encoder_velocity: float
     output_enabled: bool
+    mrps_angle: float = math.nan    # rad in [0, 2 pi): the low-cost sensor (NaN: none fitted)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,18 +86,22 @@ class SimulatedPlant:
         Source of the measurement noise (the only randomness of a run).
     instance : PlantConfig
         What this motor adds to the model: heating, inverter errors, sensor errors, ripple.
+    mrps : core.sensors.mrps.Mrps, optional
+        A low-cost magnetic position sensor on the shaft (Zhou 2018).
 
     """
 
     def __init__(self, model: MotorModel, inverter: InverterConfig,
                  sensor: CurrentSensorConfig, load: LoadConfig, x0: float,
-                 rng: np.random.Generator, instance: PlantConfig = PlantConfig()) -> None:
+                 rng: np.random.Generator, instance: PlantConfig = PlantConfig(),
+                 mrps=None) -> None:
         self.model = model
         self.inverter = inverter
         self.sensor = sensor
         self.load = load
         self.rng = rng
         self.instance = instance
+        self.mrps = mrps                # core.sensors.mrps.Mrps or None
         self.phases = model.params.phases
         self.u_max = inverter.voltage_limit(self.phases)
         self.thermal = None
@@ -125,7 +130,8 @@ class SimulatedPlant:
         return MeasurementSample(
             k=self.k, t=self.k * self.inverter.T_s, i_abc=i_abc, i_ab=stator_currents(i_abc),
             u_ab=self._u_now, u_dc=self.inverter.u_dc, encoder_position=pos,
-            encoder_velocity=self.x[2], output_enabled=self.enabled)
+            encoder_velocity=self.x[2], output_enabled=self.enabled,
+            mrps_angle=self.mrps.read(self.x[3]) if self.mrps is not None else math.nan)
 
     def truth(self) -> TruthSample:
         """Return the true state at sample k."""

@@ -25,6 +25,7 @@ from motor_drive.core.lock_monitor import LockMonitorConfig
 from motor_drive.core.motor_instance import PlantConfig
 from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.profiles import make_profile, ReferenceConfig
+from motor_drive.core.sensors.mrps import Mrps, MrpsConfig
 from motor_drive.core.standstill.dc_alignment import DcAlignmentConfig
 from motor_drive.core.standstill.mam import ReferenceTable
 from motor_drive.core.standstill.mam_physics import MamPhysicsConfig
@@ -105,6 +106,7 @@ class DriveConfig:
     startup: StartupConfig = StartupConfig()
     mam: MamPhysicsConfig = MamPhysicsConfig()
     pulses: PulsePhysicsConfig = PulsePhysicsConfig()
+    mrps: MrpsConfig = MrpsConfig()
     dc_alignment: DcAlignmentConfig = DcAlignmentConfig()
 
     def __post_init__(self) -> None:
@@ -245,8 +247,11 @@ def drive_controller(cfg: DriveConfig) -> DriveController:
 def build_blocks(cfg: DriveConfig):
     """Return (plant, estimator, controller, reference) for a run, fresh and seeded."""
     rng = np.random.default_rng(cfg.run.seed)
+    # the sensor's noise has a stream of its own: fitting it changes no other draw
+    mrps = (Mrps(cfg.mrps, np.random.default_rng([cfg.run.seed, 11])) if cfg.mrps.enabled
+            else None)
     plant = SimulatedPlant(plant_motor(cfg.true_motor), cfg.inverter, cfg.sensor, cfg.load,
-                           cfg.run.x0, rng, cfg.plant)
+                           cfg.run.x0, rng, cfg.plant, mrps)
     return plant, drive_estimator(cfg), drive_controller(cfg), make_profile(cfg.reference)
 
 

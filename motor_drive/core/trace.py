@@ -10,6 +10,7 @@ FIELDS = {
     'i_ab_true': 2, 'load_true': 1, 'temperature_true': 1, 'x_hat': 5, 'R_hat': 1,
     'theta_hat': 1, 'nis': 1, 'status': 1,
     'x_ref': 1, 'u_cmd': 2, 'enabled': 1, 'i_dq': 2, 'i_dq_ref': 2,
+    'encoder': 1, 'mrps': 1,
 }
 
 
@@ -34,6 +35,8 @@ class Trace:
         d['t'][i] = meas.t
         d['i_abc_meas'][i, :len(meas.i_abc)] = meas.i_abc     # NaN in c for two phases
         d['u_ab'][i] = meas.u_ab
+        d['encoder'][i] = meas.encoder_position
+        d['mrps'][i] = meas.mrps_angle
         d['x_true'][i] = truth.position
         d['v_true'][i] = truth.velocity
         d['theta_true'][i] = truth.theta_e

@@ -99,6 +99,7 @@ def read_trace(path, namespace: str = '') -> Trace:
                     by_topic['dq_currents'][k])
         d['t'][i] = m.t
         d['i_abc_meas'][i, :len(m.i_abc)] = m.i_abc
+        d['encoder'][i] = m.encoder_position
         d['u_ab'][i] = m.u_ab
         d['x_true'][i], d['v_true'][i], d['theta_true'][i] = tr.position, tr.velocity, tr.theta_e
         d['i_ab_true'][i] = tr.i_ab

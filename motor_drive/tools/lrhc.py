@@ -2,7 +2,8 @@
 motor_drive_lrhc: fit the LRHC of a low-cost position sensor on your installation (Zhou 2018).
 
   calibrate  from a slow run with a reference encoder (a CSV of encoder_rad, sensor_rad
-             per sample, or --simulate for the digest's sensor model), fit bias + harmonics
+             per sample; --scenario runs one in-process, e.g. z_lrhc_slow; --simulate
+             only turns the digest's sensor model), fit bias + harmonics
              1..k (Zhou (4.1)) on half the samples, validate on the other half, print the
              residual (deg mech and deg el) and the harmonics before/after, plot the error
              spectrum, and write the coefficients (YAML naming the sensor and the motor).
@@ -33,6 +34,20 @@ def simulated_run(path: pathlib.Path, revolutions: float = 2.0, n: int = 40000,
     mrps = Mrps(MrpsConfig(), np.random.default_rng(seed))
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savetxt(path, np.column_stack([theta, [mrps.read(t) for t in theta]]), delimiter=',',
+               header='encoder_rad,sensor_rad', fmt='%.9f')
+    return path
+
+
+def scenario_run(name: str, path: pathlib.Path) -> pathlib.Path:
+    """Run a calibration scenario in-process; write its (encoder, MRPS) samples as CSV."""
+    from motor_drive.core.scenario import load_scenario, run_in_process
+    from motor_drive.tools.scenarios import resolve_scenario
+    cfg = load_scenario(resolve_scenario(name))
+    if not cfg.mrps.enabled:
+        raise ConfigError(f'scenario {name}: mrps.enabled is false: no sensor to calibrate')
+    trace = run_in_process(cfg)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, np.column_stack([trace['encoder'], trace['mrps']]), delimiter=',',
                header='encoder_rad,sensor_rad', fmt='%.9f')
     return path
 
@@ -97,8 +112,10 @@ def main(argv=None) -> int:
     cal = sub.add_parser('calibrate')
     src = cal.add_mutually_exclusive_group(required=True)
     src.add_argument('--csv', type=pathlib.Path, help='rows: encoder_rad, sensor_rad')
+    src.add_argument('--scenario', help='run this scenario in-process (an HSM turning '
+                     'slowly on its encoder with mrps.enabled, e.g. z_lrhc_slow)')
     src.add_argument('--simulate', action='store_true',
-                     help='a slow run of the simulated MRPS (digest §8.3 model)')
+                     help='the simulated MRPS alone, turned at constant speed')
     cal.add_argument('--sensor', default='MRPS (Zhou 2018)', help='the sensor the fit is for')
     cal.add_argument('--motor', default='Sonceboz 6600-20')
     cal.add_argument('--pole-pairs', type=int, default=50)
@@ -107,7 +124,9 @@ def main(argv=None) -> int:
     cal.add_argument('--force', action='store_true', help='write even a poor fit')
     args = ap.parse_args(argv)
     try:
-        csv = args.csv or simulated_run(args.out.parent / 'slow_run.csv')
+        csv = (args.csv or (scenario_run(args.scenario, args.out.parent / 'slow_run.csv')
+                            if args.scenario else simulated_run(args.out.parent /
+                                                                'slow_run.csv')))
         encoder, sensor = _read_csv(csv)
         model, r = calibrate(encoder, sensor, args.sensor, args.motor, args.pole_pairs,
                              args.order)

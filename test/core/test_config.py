@@ -19,8 +19,8 @@ def _write(tmp_path, text):
 def test_every_shipped_scenario_loads():
     for name in scenario_names():
         cfg = load_scenario(resolve_scenario(name))
-        # h*: the hybrid stepper (Persson ch. 7); the others the linear motor (ch. 6)
-        hsm = name.startswith('h')
+        # h*, z*: the hybrid stepper (Persson ch. 7, Zhou); the others the linear motor
+        hsm = name.startswith(('h', 'z'))
         assert cfg.motor.name == ('Sonceboz 6600-20' if hsm else 'ETEL ILD 06-030')
         assert cfg.n_samples > 0
 

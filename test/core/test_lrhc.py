@@ -93,3 +93,25 @@ def test_the_calibration_tool_writes_a_good_fit_and_refuses_a_poor_one(tmp_path,
                  '--out', str(tmp_path / 'poor.yaml')]) == 1
     assert not (tmp_path / 'poor.yaml').exists()
     assert 'not written' in capsys.readouterr().err
+
+
+def test_lrhc_from_a_run_of_the_stepper():
+    """
+    The sensor on the simulated HSM's shaft (plant side), one revolution at 60 rpm on the
+    encoder: the fit from that run is within Zhou's +-10 deg el, and fitting the sensor
+    changes no other draw of the run (its noise has a stream of its own).
+    """
+    from motor_drive.core.scenario import load_scenario, run_in_process
+    from motor_drive.tools.lrhc import calibrate
+    from motor_drive.tools.scenarios import resolve_scenario
+    cfg = load_scenario(resolve_scenario('z_lrhc_slow'), {
+        'run': {'duration': 1.0}, 'reference': {'positions': [6.2832, 6.2832]}})
+    trace = run_in_process(cfg)
+    assert np.ptp(trace['encoder']) > 2 * math.pi * 0.95                 # one revolution
+    _model, r = calibrate(trace['encoder'], trace['mrps'], 'MRPS', MOTOR, 50)
+    assert r['raw_pp_deg_mech'] > 1.0 and r['residual_max_deg_el'] <= 10.0
+    import dataclasses
+    off = run_in_process(dataclasses.replace(cfg, mrps=dataclasses.replace(cfg.mrps,
+                                                                           enabled=False)))
+    np.testing.assert_array_equal(off['x_true'], trace['x_true'])
+    assert np.isnan(off['mrps']).all()

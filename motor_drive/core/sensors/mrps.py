@@ -28,6 +28,8 @@ DIGEST_EXTRA = (0.008, 0.006)
 class MrpsConfig:
     """The sensor instance (an assumption: the digest's §8.3 values)."""
 
+    enabled: bool = dataclasses.field(default=False, metadata=spec(
+        doc='fit the sensor: measurement.mrps_angle carries its reading'))
     name: str = 'MRPS (Zhou 2018)'
     offset: float = dataclasses.field(default=5.0, metadata=spec(
         'deg mech', ge=-360.0, le=360.0, source='digest §8.3', doc='origin offset to the rotor'))
