@@ -52,7 +52,16 @@ def measurement_to_msg(m: MeasurementSample, frame: str, msg=None) -> Measuremen
     msg.encoder_position = m.encoder_position
     msg.encoder_velocity = m.encoder_velocity
     msg.output_enabled = m.output_enabled
+    msg.mrps_angle = m.mrps_angle
     return msg
+
+
+def _sensor_angle(value: float) -> float:
+    """NaN (no sensor) passes; anything else must be an angle in [0, 2 pi)."""
+    v = float(value)
+    if math.isnan(v) or 0.0 <= v < 2.0 * math.pi:
+        return v
+    raise MessageError(f'measurement.mrps_angle is {v}: expected [0, 2 pi) or NaN (no sensor)')
 
 
 def measurement_from_msg(msg: Measurement) -> MeasurementSample:
@@ -66,7 +75,8 @@ def measurement_from_msg(msg: Measurement) -> MeasurementSample:
     return MeasurementSample(
         k=int(msg.k), t=t, i_abc=i_abc, i_ab=_finite('measurement.i_ab', msg.i_ab, 2),
         u_ab=_finite('measurement.u_ab', msg.u_ab, 2), u_dc=u_dc, encoder_position=enc[0],
-        encoder_velocity=enc[1], output_enabled=bool(msg.output_enabled))
+        encoder_velocity=enc[1], output_enabled=bool(msg.output_enabled),
+        mrps_angle=_sensor_angle(msg.mrps_angle))
 
 
 def truth_to_msg(tr, t: float, frame: str, msg=None) -> PlantTruth:

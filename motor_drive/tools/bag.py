@@ -100,6 +100,7 @@ def read_trace(path, namespace: str = '') -> Trace:
         d['t'][i] = m.t
         d['i_abc_meas'][i, :len(m.i_abc)] = m.i_abc
         d['encoder'][i] = m.encoder_position
+        d['mrps'][i] = m.mrps_angle
         d['u_ab'][i] = m.u_ab
         d['x_true'][i], d['v_true'][i], d['theta_true'][i] = tr.position, tr.velocity, tr.theta_e
         d['i_ab_true'][i] = tr.i_ab

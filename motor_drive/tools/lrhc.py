@@ -1,8 +1,9 @@
 """
 motor_drive_lrhc: fit the LRHC of a low-cost position sensor on your installation (Zhou 2018).
 
-  calibrate  from a slow run with a reference encoder (a CSV of encoder_rad, sensor_rad
-             per sample; --scenario runs one in-process, e.g. z_lrhc_slow; --simulate
+  calibrate  from a slow run with a reference encoder (a bag motor_drive_suite recorded, a
+             CSV of encoder_rad, sensor_rad per sample; --scenario runs one in-process,
+             e.g. z_lrhc_slow; --simulate
              only turns the digest's sensor model), fit bias + harmonics
              1..k (Zhou (4.1)) on half the samples, validate on the other half, print the
              residual (deg mech and deg el) and the harmonics before/after, plot the error
@@ -50,6 +51,26 @@ def scenario_run(name: str, path: pathlib.Path) -> pathlib.Path:
     np.savetxt(path, np.column_stack([trace['encoder'], trace['mrps']]), delimiter=',',
                header='encoder_rad,sensor_rad', fmt='%.9f')
     return path
+
+
+def bag_samples(path) -> tuple:
+    """(encoder, sensor) angles of every measurement of a recorded run, in sample order."""
+    from rosbags.rosbag2 import Reader
+    from motor_drive.tools.bag import typestore
+    ts = typestore()
+    by_k = {}
+    try:
+        with Reader(pathlib.Path(path)) as reader:
+            conns = [c for c in reader.connections if c.topic.endswith('/measurement')]
+            for conn, _t, raw in reader.messages(connections=conns):
+                m = ts.deserialize_cdr(raw, conn.msgtype)
+                by_k[int(m.k)] = (m.encoder_position, m.mrps_angle)
+    except Exception as exc:        # noqa: BLE001 - any unreadable bag, named
+        raise ConfigError(f'{path}: cannot read the bag ({exc})') from None
+    data = np.array([by_k[k] for k in sorted(by_k)]).reshape(-1, 2)
+    if not len(data) or np.isnan(data[:, 1]).all():
+        raise ConfigError(f'{path}: no measurement with an mrps_angle (mrps.enabled?)')
+    return data[:, 0], data[:, 1]
 
 
 def _read_csv(path) -> tuple:
@@ -112,6 +133,8 @@ def main(argv=None) -> int:
     cal = sub.add_parser('calibrate')
     src = cal.add_mutually_exclusive_group(required=True)
     src.add_argument('--csv', type=pathlib.Path, help='rows: encoder_rad, sensor_rad')
+    src.add_argument('--bag', type=pathlib.Path, help='a bag motor_drive_suite recorded '
+                     '(measurement: encoder_position, mrps_angle)')
     src.add_argument('--scenario', help='run this scenario in-process (an HSM turning '
                      'slowly on its encoder with mrps.enabled, e.g. z_lrhc_slow)')
     src.add_argument('--simulate', action='store_true',
@@ -124,10 +147,13 @@ def main(argv=None) -> int:
     cal.add_argument('--force', action='store_true', help='write even a poor fit')
     args = ap.parse_args(argv)
     try:
-        csv = (args.csv or (scenario_run(args.scenario, args.out.parent / 'slow_run.csv')
-                            if args.scenario else simulated_run(args.out.parent /
-                                                                'slow_run.csv')))
-        encoder, sensor = _read_csv(csv)
+        if args.bag:
+            encoder, sensor = bag_samples(args.bag)
+        else:
+            csv = args.out.parent / 'slow_run.csv'
+            csv = (args.csv or (scenario_run(args.scenario, csv) if args.scenario
+                                else simulated_run(csv)))
+            encoder, sensor = _read_csv(csv)
         model, r = calibrate(encoder, sensor, args.sensor, args.motor, args.pole_pairs,
                              args.order)
     except ConfigError as exc:

@@ -12,5 +12,6 @@ float64 u_dc                # DC bus voltage [V]
 bool encoder_valid          # true when an encoder position is present (evaluation/sensored runs)
 float64 encoder_position    # encoder position [m] (linear) or [rad] (rotary)
 float64 encoder_velocity    # speed from the reference sensor [m/s] or [rad/s]
+float64 mrps_angle          # low-cost magnetic sensor (Zhou 2018), [0, 2 pi) [rad]; NaN: none
 bool output_enabled         # false while the inverter output is disabled (safe state)
 string command_authority    # who commands sample k (CommandAuthority.srv); only it answers

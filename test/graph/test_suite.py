@@ -127,3 +127,21 @@ def test_realtime_mode_runs_on_the_wall_clock(tmp_path):
     assert summary['mode'] == 'realtime'
     assert 0 <= summary['missed_deadlines'] < cfg.n_samples
     assert summary['peak_current_a'] > 3.5          # the loop closed: the step accelerates
+
+
+def test_lrhc_calibrates_from_a_bag_the_suite_recorded(tmp_path, domain_id):
+    """
+    Issue 10 §2: the low-cost sensor's reading travels in the measurement topic; the LRHC
+    tool fits it from the recorded bag (one revolution at 240 rpm on the encoder) within
+    Zhou's +-10 deg el, as a user runs it.
+    """
+    from motor_drive.core.estimation.lrhc import LrhcModel
+    from motor_drive.tools.lrhc import main
+    cfg = load_scenario(resolve_scenario('z_lrhc_slow'), {
+        'run': {'duration': 0.25}, 'reference': {'positions': [25.133, 25.133]}})
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    assert main(['calibrate', '--bag', str(tmp_path / 'bag'), '--out',
+                 str(tmp_path / 'lrhc.yaml')]) == 0
+    model = LrhcModel.load(tmp_path / 'lrhc.yaml', cfg.mrps.name, cfg.motor.name)
+    assert model.order == 10

@@ -13,7 +13,7 @@ from motor_drive.nodes.conversions import (estimate_from_msg, MessageError,
 def _meas(**fields):
     m = dict(k=3, t=0.1, i_abc=[0.1, 0.2, -0.3], i_ab=[0.1, 0.2], u_ab=[1.0, 2.0], u_dc=80.0,
              encoder_valid=False, encoder_position=0.0, encoder_velocity=0.0,
-             output_enabled=True)
+             output_enabled=True, mrps_angle=float('nan'))
     m.update(fields)
     return types.SimpleNamespace(**m)
 
@@ -22,6 +22,7 @@ def _meas(**fields):
     ('i_abc', [0.1], 'measurement.i_abc has 1 elements, expected 3 phases or 2 windings'),
     ('u_ab', [1.0, float('inf')], r'measurement.u_ab\[1\] is inf'),
     ('u_dc', float('nan'), r'measurement.t/u_dc\[1\] is nan'),
+    ('mrps_angle', 7.0, r'measurement.mrps_angle is 7.0: expected \[0, 2 pi\) or NaN'),
 ])
 def test_bad_measurement_fields_are_named(field, value, text):
     with pytest.raises(MessageError, match=text):
