@@ -347,3 +347,14 @@ def test_diagnostics_after_a_fault_are_rate_limited(estimator_and_controller):
     mine = [s for arr in probe.received['/diagnostics'][n0:] for s in arr.status
             if s.name.endswith('position_controller')]
     assert len(mine) <= 2.0 * elapsed + 4, ([s.message for s in mine], elapsed)   # 2 Hz
+
+
+def test_a_linear_only_key_in_an_hsm_params_file_is_refused(domain_id, tmp_path):
+    """Issue 9 §5: motor.kind picks the parameter set; the linear motor's mass is not one."""
+    params = tmp_path / 'params.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    motor:\n      kind: hybrid_stepper\n'
+                      '      m: 0.768\n')
+    p = start_node('ekf_estimator', domain_id, '--params-file', str(params))
+    out, _ = p.communicate(timeout=120)
+    assert p.returncode == 2, out
+    assert 'node ekf_estimator: unknown parameter motor.m' in out
