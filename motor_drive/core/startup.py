@@ -74,11 +74,11 @@ class StartupConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if self.redetect and self.method != 'mam':
+        if self.redetect and self.method not in ('mam', 'pulses'):
             # DC alignment would command the loop in the middle of a run; known has no
             # detection to repeat
-            raise ConfigError(f'startup.redetect = true needs startup.method = mam, '
-                              f'not {self.method!r}')
+            raise ConfigError(f'startup.redetect = true needs startup.method = mam or '
+                              f'pulses, not {self.method!r}')
 
 
 @dataclasses.dataclass(frozen=True)

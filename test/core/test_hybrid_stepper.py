@@ -270,3 +270,20 @@ def test_h3_on_the_real_motor_profile():
     s = summarise_speed(run_in_process(cfg), 2, cfg.load.step_time)
     assert not s['lock_lost'] and s['load_recovery_s'] < 0.120
     assert s['final_load_estimate_nm'] == pytest.approx(s['final_load_true_nm'], rel=0.10)
+
+
+def test_a_lost_lock_is_redetected_by_pulses_and_the_speed_comes_back():
+    """
+    h_redetect: a 180 deg el upset at 1000 rpm is declared, the output goes off, the pulses
+    are refused while the rotor still turns and run once it rests, and 1000 rpm comes back.
+    """
+    from motor_drive.core.scenario import load_scenario, run_in_process
+    from motor_drive.tools.scenarios import resolve_scenario
+    cfg = load_scenario(resolve_scenario('h_redetect'))
+    trace = run_in_process(cfg)
+    lost = np.flatnonzero(trace['status'] == 2)
+    assert len(lost) and cfg.run.upset_at <= trace['t'][lost[0]] < cfg.run.upset_at + 0.02
+    attempts = trace.redetections
+    assert attempts[-1][1].ok and all('turning' in r.reason for _k, r in attempts[:-1])
+    assert trace['enabled'][-1] == 1 and trace['status'][-1] == 1
+    assert trace['v_true'][-1] * 60 / (2 * math.pi) == pytest.approx(1000.0, abs=20.0)

@@ -70,6 +70,17 @@ def test_hsm_pulse_start_up_through_the_graph_equals_in_process(tmp_path, domain
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
 
 
+def test_hsm_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
+    """h_redetect: the estimator asks the detector for pulses again after the lost lock."""
+    cfg = load_scenario(resolve_scenario('h_redetect'), {'run': {'duration': 0.45}})
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    local = run_in_process(cfg)
+    assert local.redetections[-1][1].ok
+    graph = read_trace(tmp_path / 'bag')
+    np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
+
+
 def test_dc_alignment_through_the_graph_equals_in_process(tmp_path, domain_id):
     """The detector commands the loop (start_up samples); estimator and controller wait."""
     cfg = load_scenario(resolve_scenario('l_e2_startup'), {
