@@ -19,9 +19,9 @@ from motor_drive.core.motor_instance import force_ripple, PlantConfig, WindingTh
 from motor_drive.core.motors.stator_frame import MotorModel
 from motor_drive.core.transforms import wrap_angle
 
-__all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step', 'MAM_REST_SPEED']
+__all__ = ['MeasurementSample', 'TruthSample', 'SimulatedPlant', 'rk4_step', 'REST_SPEED']
 
-MAM_REST_SPEED = 1e-3     # m/s (rad/s): above this a standstill reading is not valid
+REST_SPEED = 1e-3     # m/s (rad/s): above this a standstill reading is not valid
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,8 +147,7 @@ class SimulatedPlant:
         front end needs it at rest, so a moving glider is refused here, on the plant's side:
         the drive never reads the true speed.
         """
-        if abs(self.x[2]) > MAM_REST_SPEED:
-            raise ConfigError(f'glider moving at {self.x[2]:.3f} m/s: MAM needs standstill')
+        self._at_rest(f'glider moving at {self.x[2]:.3f} m/s: MAM needs standstill')
         return front_end.measure(self.x[3], phase, f, i_hat, sign)
 
     def pulse_measure(self, front_end, phase: str, sign: int, u: float,
@@ -157,10 +156,13 @@ class SimulatedPlant:
         One current pulse of the HSM pulse method (core.standstill.pulse_physics) on this
         rotor; refused while it turns, like ``mam_measure``.
         """
-        if abs(self.x[2]) > MAM_REST_SPEED:
-            raise ConfigError(f'rotor turning at {self.x[2]:.3f} rad/s: the current pulses '
-                              f'need standstill')
+        self._at_rest(f'rotor turning at {self.x[2]:.3f} rad/s: the current pulses need '
+                      f'standstill')
         return front_end.measure(self.x[3], phase, sign, u, duration)
+
+    def _at_rest(self, refusal: str) -> None:
+        if abs(self.x[2]) > REST_SPEED:
+            raise ConfigError(refusal)
 
     def force(self, x_p: float, v_p: float) -> float:
         """External force on the motor (N): the load plus this motor's force ripple."""

@@ -20,6 +20,7 @@ from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
 from motor_drive.core.motors import motor_kind, plant_motor
 from motor_drive.core.motors.hybrid_stepper import HybridStepperParams
 from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
+from motor_drive.core.motors.stator_frame import MotorParams
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.lock_monitor import LockMonitorConfig
 from motor_drive.core.motor_instance import PlantConfig
@@ -122,14 +123,14 @@ class DriveConfig:
                               f'{self.controller.design!r} (homing is a position move)')
 
     @property
-    def drive_model(self) -> LinearPmsmParams:
+    def drive_model(self) -> MotorParams:
         """The motor as the EKF and the controller believe it (with the model error)."""
         e = self.model_error
         cogging = {'K_C': e.K_C} if hasattr(self.motor, 'K_C') else {}
         return self.motor.scaled(L=e.L, R=e.R, K_m=e.K_m, K_f=e.K_f, inertia=e.m, **cogging)
 
     @property
-    def true_motor(self) -> LinearPmsmParams:
+    def true_motor(self) -> MotorParams:
         """The plant's motor instance: the nominal data times ``plant``'s factors."""
         p = self.plant
         return self.motor.scaled(L=p.L, R=p.R, K_m=p.K_m, K_f=p.K_f, inertia=p.m)

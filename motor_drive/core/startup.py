@@ -2,7 +2,8 @@
 Sensorless start-up: standstill detection, then the EKF initialised from its result.
 
 Persson places the glider by hand (§6.4.3) and names DC alignment and MAM (§5.4) as the
-ways to do without; the HSM starts from current pulses (§5.3, §7.4.3). ``detect`` runs one of them on the simulated plant and returns the
+ways to do without; the HSM starts from current pulses (§5.3, §7.4.3). ``detect`` runs
+one of them on the simulated plant and returns the
 position (an absolute guess: MAM knows theta_e modulo 360 deg el, and the pole pair only
 as well as the magnets' irregularity tells them apart) with its 1-sigma spread, or says why
 it failed, in which case the drive must not enable.

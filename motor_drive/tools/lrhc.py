@@ -18,9 +18,14 @@ import pathlib
 import sys
 
 import numpy as np
+from rosbags.rosbag2 import Reader
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.estimation.lrhc import fit, wrap_pi
+from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.sensors.mrps import Mrps, MrpsConfig
+from motor_drive.tools.bag import typestore
+from motor_drive.tools.scenarios import resolve_scenario
 
 __all__ = ['calibrate', 'main']
 
@@ -30,7 +35,6 @@ RESIDUAL_LIMIT_DEG_EL = 10.0      # Zhou §4.1.2, Fig. 4.3b
 def simulated_run(path: pathlib.Path, revolutions: float = 2.0, n: int = 40000,
                   seed: int = 1) -> pathlib.Path:
     """Write the CSV of a slow run of the simulated sensor (core.sensors.mrps)."""
-    from motor_drive.core.sensors.mrps import Mrps, MrpsConfig
     theta = np.linspace(0.0, 2 * math.pi * revolutions, n, endpoint=False)
     mrps = Mrps(MrpsConfig(), np.random.default_rng(seed))
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -41,8 +45,6 @@ def simulated_run(path: pathlib.Path, revolutions: float = 2.0, n: int = 40000,
 
 def scenario_run(name: str, path: pathlib.Path) -> pathlib.Path:
     """Run a calibration scenario in-process; write its (encoder, MRPS) samples as CSV."""
-    from motor_drive.core.scenario import load_scenario, run_in_process
-    from motor_drive.tools.scenarios import resolve_scenario
     cfg = load_scenario(resolve_scenario(name))
     if not cfg.mrps.enabled:
         raise ConfigError(f'scenario {name}: mrps.enabled is false: no sensor to calibrate')
@@ -55,8 +57,6 @@ def scenario_run(name: str, path: pathlib.Path) -> pathlib.Path:
 
 def bag_samples(path) -> tuple:
     """(encoder, sensor) angles of every measurement of a recorded run, in sample order."""
-    from rosbags.rosbag2 import Reader
-    from motor_drive.tools.bag import typestore
     ts = typestore()
     by_k = {}
     try:

@@ -14,6 +14,7 @@ motor_drive_standstill: standstill detection experiments on the simulated linear
 """
 
 import argparse
+import dataclasses
 import json
 import math
 import pathlib
@@ -23,10 +24,14 @@ import numpy as np
 
 from motor_drive.core.config import from_dict, load_yaml
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.motors import motor_params, plant_motor
 from motor_drive.core.scenario import config_dir
 from motor_drive.core.standstill.mam import calibrate, estimate, features, ReferenceTable, SEQUENCE
 from motor_drive.core.standstill.dc_alignment import align, DcAlignmentConfig
 from motor_drive.core.standstill.mam_physics import MamFrontEnd, MamPhysicsConfig
+from motor_drive.core.standstill.pulse_physics import PulseFrontEnd, PulsePhysicsConfig
+from motor_drive.core.standstill.pulses import (atan_angle, calibrate as calibrate_pulses,
+                                                deltas, run_pulses, table_angle)
 
 __all__ = ['load_motor', 'smam1', 'smam2', 'dc_alignment_runs', 'main']
 
@@ -109,7 +114,6 @@ def smam2(cfg: MamPhysicsConfig, period: float, freqs, i_hat: float) -> list:
 def dc_alignment_runs(runs: int, seed: int) -> dict:
     """DC alignment from uniformly random starts (Coulomb friction 0.5 N, noise on)."""
     from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
-    from motor_drive.core.motors import motor_params, plant_motor
     from motor_drive.core.loads import LoadConfig
     from motor_drive.core.plant import SimulatedPlant
     mp = motor_params(load_yaml(config_dir() / 'motors' / MOTOR)['motor'])
@@ -134,8 +138,6 @@ HSM = 'sonceboz_6600_20.yaml'
 
 def pulse_scan(mp, cfg, n: int, rng) -> tuple:
     """Pulses at n rotor angles uniform over one revolution: (theta_e, Delta i_a, Delta i_b)."""
-    from motor_drive.core.standstill.pulse_physics import PulseFrontEnd
-    from motor_drive.core.standstill.pulses import deltas, run_pulses
     fe = PulseFrontEnd(cfg, mp, rng)
     theta_m = rng.uniform(0.0, 2 * math.pi, n)
     d = np.array([deltas(run_pulses(lambda ph, s, u, T: fe.measure(t, ph, s, u, T), 40.0,
@@ -151,11 +153,6 @@ def _angle_stats(est, theta) -> dict:
 
 def shsm(cal_motor: int, motors, n: int, seed: int, write: bool) -> dict:
     """Calibrate on motor ``cal_motor`` (spread seed), evaluate on each of ``motors``."""
-    import dataclasses
-    from motor_drive.core.motors import motor_params
-    from motor_drive.core.standstill.pulse_physics import PulsePhysicsConfig
-    from motor_drive.core.standstill.pulses import atan_angle, calibrate as calibrate_pulses
-    from motor_drive.core.standstill.pulses import table_angle
     data = load_yaml(config_dir() / 'motors' / HSM)
     mp = motor_params(data['motor'])
     base = from_dict(PulsePhysicsConfig, data.get('pulses', {}), 'pulses.')
