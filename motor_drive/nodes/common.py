@@ -39,14 +39,18 @@ class Diagnostics:
     ``hold`` seconds, as when a fault and a warning alternate every sample) waits for the
     next ``period`` tick, which publishes the newest status; and no more than ``burst``
     statuses go out in any second. A flapping fault cannot flood /diagnostics or the log.
-    ``tick`` also publishes every ``every`` samples.
+    ``tick`` also publishes every ``every`` samples, and a status not published for
+    ``heartbeat`` seconds is published again (as diagnostic_updater does at 1 Hz): a reader
+    that matched late, or missed the last change, still learns the state (a watcher that
+    joined after a short run's "finished" waited for it forever).
     """
 
     def __init__(self, node, every: int, period: float = 0.5, hold: float = 5.0,
-                 burst: int = 2) -> None:
+                 burst: int = 2, heartbeat: float = 1.0) -> None:
         self.node = node
         self.every = max(int(every), 1)
-        self.hold, self.burst = hold, burst
+        self.hold, self.burst, self.heartbeat = hold, burst, heartbeat
+        self._last_publish = -math.inf
         self.pub = node.create_publisher(DiagnosticArray, '/diagnostics', STATUS)
         self.level = OK
         self.message = 'starting'
@@ -81,6 +85,8 @@ class Diagnostics:
         now = time.monotonic()
         if self._pending and self._may_emit(now):
             self._emit(now)
+        elif now - self._last_publish >= self.heartbeat:
+            self.publish()
 
     def _emit(self, now: float) -> None:
         if len(self._emitted) > 256:          # forget the old ones (k-numbered messages)
@@ -119,6 +125,7 @@ class Diagnostics:
                               message=self.message, hardware_id='motor_drive')
         st.values = [KeyValue(key=k, value=str(v)) for k, v in self.values.items()]
         arr.status = [st]
+        self._last_publish = time.monotonic()
         self.pub.publish(arr)
 
 

@@ -17,7 +17,7 @@ import pytest
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.tools import startstop
 from motor_drive.tools.bag import read_trace
-from motor_drive.tools.processes import ros_environment
+from motor_drive.tools.processes import ros_environment, stop
 from motor_drive.tools.scenarios import resolve_scenario
 from motor_drive.tools.suite import run_suite
 
@@ -43,6 +43,32 @@ def test_the_hsm_launch_params_start_the_drive(domain_id, tmp_path):
                                params=params)
     assert r['ok'], r['why']
     assert r['detected'], 'no successful standstill_result: the pulses did not run'
+
+
+def test_a_watcher_that_joins_after_the_run_still_learns_it_finished(domain_id, tmp_path):
+    """
+    Before: /diagnostics is volatile and a status went out once; a watcher that matched
+    after a short run's "finished" waited 900 s for it (CI, 2026-12-16). Every node now
+    repeats its status once a second (diagnostic_updater's rate).
+    """
+    first = startstop.Watcher(domain_id)
+    procs = [subprocess.Popen(startstop.launch_arguments(name, startstop.SHIPPED_PARAMS,
+                                                         tmp_path, ('-p', 'run.duration:=0.01',
+                                                                    '-p', 'run.x0:=0.01')),
+                              env=ros_environment(domain_id), stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)
+             for name in startstop.LAUNCH_NODES]
+    late = None
+    try:
+        assert first.spin_until(first.finished, 600.0), first.status
+        late = startstop.Watcher(domain_id)           # joins after the run
+        # discovery and a heartbeat: no tighter wall-clock bound than the machine gives
+        assert late.spin_until(late.finished, 120.0), late.status
+    finally:
+        first.close()
+        if late is not None:
+            late.close()
+        stop(procs)
 
 
 def test_hand_started_nodes_start_and_stop_on_sigint(domain_id, tmp_path):
