@@ -39,6 +39,9 @@
       viscous: 0.0
       coulomb: 0.0
       coulomb_v_eps: 0.001
+      static: 0.0
+      stribeck_v: 0.05
+      negative_factor: 1.0
       step_time: -1.0
       step_peak: 0.0
       step_level: 0.0
@@ -56,6 +59,7 @@
       - 0.05
       convention: L
       implementation: fast
+      model: stator_frame
       discretisation: euler
       estimate_resistance: false
       resistance_std: 3.0
@@ -89,6 +93,18 @@
         current_freeze: 2.0
         speed_freeze: 10000.0
         psi: 0.0
+      pid:
+        design: iii
+        friction_compensation: false
+        bandwidth: 125.66370614359172
+        k_w: 0.02
+        speed_source: estimate
+        derivative_cutoff: 1884.9555921538758
+        fc_magnitude: 0.015
+        fc_speed: 1.0
+        fc_threshold: 2.0
+        current_bandwidth: 6283.185307179586
+        decoupling: true
     reference:
       kind: step
       positions:
@@ -98,6 +114,9 @@
       period: 0.1
       v_max: 1.0
       a_max: 20.0
+      amplitude: 1.0
+      omega: 10.0
+      file: ''
     model_error:
       L: 1.0
       R: 1.0
@@ -203,6 +222,18 @@
       noise_std: 0.02
       bits: 14
       phase_seed: 17
+      failure: none
+      failure_time: 0.0
+    position_sensor:
+      source: none
+      lrhc_file: ''
+      lrhc_order: 10
+      std: 0.003
+      emf_std: 0.316
+      emf_cutoff: 4.0
+      cross_check: 0.0
+      stuck_time: 0.02
+      stuck_speed: 2.0
     dc_alignment:
       current: 2.0
       angle_1: 1.5707963267948966

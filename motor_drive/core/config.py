@@ -16,8 +16,17 @@ import yaml
 
 from motor_drive.core.errors import ConfigError
 
-__all__ = ['spec', 'check_fields', 'from_dict', 'to_dict', 'load_yaml', 'parse_yaml', 'flatten',
-           'unflatten', 'field_specs']
+__all__ = ['config_dir', 'spec', 'check_fields', 'from_dict', 'to_dict', 'load_yaml', 'parse_yaml',
+           'flatten', 'unflatten', 'field_specs']
+
+
+def config_dir() -> pathlib.Path:
+    """Return the package's config/ directory (source tree or installed share/)."""
+    here = pathlib.Path(__file__).resolve().parents[2] / 'config'
+    if here.is_dir():
+        return here
+    from ament_index_python.packages import get_package_share_directory
+    return pathlib.Path(get_package_share_directory('motor_drive')) / 'config'
 
 
 def spec(unit: str = '', gt=None, ge=None, lt=None, le=None, choices=None, source: str = '',

@@ -10,10 +10,12 @@ over [k+1, k+2].
 import dataclasses
 import math
 
+from motor_drive.core.control.pid_position import PidPositionController
 from motor_drive.core.control.position import ControllerConfig, PositionController
 from motor_drive.core.control.speed import SpeedController
 from motor_drive.core.ekf import EkfConfig, make_ekf
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.estimation.position_sensor import PositionSensor
 from motor_drive.core.homing import Homing
 from motor_drive.core.inverter import inverter_voltage_error, phase_currents
 from motor_drive.core.motors.stator_frame import MotorParams
@@ -39,6 +41,7 @@ class EstimateSample:
     status: int
     fault: str
     resistance: float = math.nan    # ohm, the EKF's resistance state (NaN without it)
+    sensor_position: float = math.nan   # m or rad: the processed position sensor (Zhou)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,12 +68,15 @@ class DriveEstimator:
     """EKF + lock monitor; ``step(measurement)`` returns the posterior of that sample."""
 
     def __init__(self, model: MotorParams, ekf: EkfConfig, monitor: LockMonitorConfig,
-                 T_s: float, x0: float, x0_std: float = 0.0, homing: bool = False) -> None:
+                 T_s: float, x0: float, x0_std: float = 0.0, homing: bool = False,
+                 sensor: PositionSensor = None) -> None:
         self.model = model
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
         self.homing_pending = homing
         self.upset = None     # (sample k, dx in m): displace the estimate there (tests)
+        self.sensor = sensor  # a position sensor (Zhou), or None: sensorless
+        self._sensor_seen = False
 
     def shift(self, dx: float) -> None:
         """Apply the homing correction: dx whole pole periods (m); then check the travel."""
@@ -120,16 +126,29 @@ class DriveEstimator:
         """Time update to k+1 with the voltage the inverter holds over [k, k+1]."""
         self.ekf.predict(self.applied_voltage(meas))
 
+    def _sensor_reading(self, meas: MeasurementSample) -> float:
+        """The position sensor's reading of this sample (rad); NaN without one."""
+        if self.sensor is None:
+            return math.nan
+        z = self.sensor.read(meas, self.ekf.x_list()[2])
+        if math.isfinite(z) and not self._sensor_seen:     # the first reading places it
+            self.ekf.reset(z)
+            self._sensor_seen = True
+        return z
+
     def update(self, meas: MeasurementSample) -> EstimateSample:
         """Measurement update of sample k and lock check; return the posterior."""
         if self.upset is not None and meas.k == self.upset[0]:
             self.ekf.shift_position(self.upset[1])
-        self.ekf.update(meas.i_ab)
+        z = self._sensor_reading(meas)
+        self.ekf.update(meas.i_ab, self.sensor.rows if self.sensor is not None else ())
         x = self.ekf.x_list()
         fault = self.monitor.check(self.ekf.innovation, x[2], x[3])
+        if self.sensor is not None:
+            fault = fault or self.sensor.fault
         est = EstimateSample(
             k=meas.k, x=tuple(x[:5]), P=self.ekf.P_flat(),
-            resistance=x[5] if len(x) > 5 else math.nan,
+            resistance=x[5] if len(x) > 5 else math.nan, sensor_position=z,
             theta_e=self.ekf.theta_e, innovation=self.ekf.innovation, nis=self.ekf.nis,
             observable=self.monitor.observable(x[2]),
             status=STATUS_LOST if fault else STATUS_TRACKING, fault=fault)
@@ -153,6 +172,8 @@ class DriveController:
         self.cfg = cfg
         if cfg.design == 'pi_speed':      # Persson §7.5: the reference is a speed
             self.core = SpeedController(model, cfg.speed, cfg.i_max, T_s, u_max)
+        elif cfg.design == 'pid_position':      # Zhou §2.4
+            self.core = PidPositionController(model, cfg.pid, cfg.i_max, T_s, u_max)
         else:
             self.core = PositionController(model, cfg, T_s, u_max)
         self.T_s, self.u_max = T_s, u_max
@@ -212,17 +233,29 @@ class DriveController:
             elif self.fault and self.estimator_fault and self.resume:
                 self.restart()        # re-initialised by a new standstill detection
             x_p, v_p, theta, load = est.x[3], est.x[2], est.theta_e, est.x[4]
+            if self.cfg.feedback == 'sensor':    # Zhou: the sensor's angle, the EKF's speed
+                x_p = est.sensor_position
+                theta = self.model.p * x_p if math.isfinite(x_p) else 0.0
         if self.homing_active:
             return self._home(meas, theta, v_p, x_p)
         if self.t0 is None:
             self.t0 = meas.t
-        x_ref = reference(meas.t - self.t0, x_p)
+        ref = self._reference(reference, meas.t - self.t0, x_p)
+        x_ref = ref[0] if isinstance(ref, tuple) else ref
         if not math.isfinite(x_ref):
             self.trip(f'position reference is not finite ({x_ref})')
         if self.fault:
             return self.disabled(meas.k, x_ref)
-        out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref, load)
+        out = self.core.step(meas.i_ab, theta, v_p, x_p, ref, load)
         return self._command(meas.k, out, theta, x_ref)
+
+    def _reference(self, reference, t: float, x_p: float):
+        """The reference at t: the motion (x, v, a) for Zhou's designs, else the value."""
+        if self.cfg.design != 'pid_position':
+            return reference(t, x_p)
+        if hasattr(reference, 'motion'):
+            return reference.motion(t)
+        return (reference(t, x_p), 0.0, 0.0)
 
     def _home(self, meas, theta: float, v_p: float, x_p: float) -> CommandSample:
         h = self.homing

@@ -50,6 +50,11 @@ class EkfConfig:
         choices=('L', 'D', 'A'), source='digest §4.6', doc='how R1 enters Q'))
     implementation: str = dataclasses.field(default='fast', metadata=spec(
         choices=('fast', 'filterpy'), doc='FastEkf or FilterpyEkf (same numbers)'))
+    model: str = dataclasses.field(default='stator_frame', metadata=spec(
+        choices=('stator_frame', 'dq_decoupled'), source='Persson §4.6 / Zhou §3.2',
+        doc='Persson\'s stator-frame EKF (sensorless; position rows optional), or Zhou\'s '
+            'linear dq filter with the decoupled input (needs a position sensor; R1, R2 are '
+            'then its Q and R as given, Table 3.1)'))
     discretisation: str = dataclasses.field(default='euler', metadata=spec(
         choices=('euler', 'zoh'), source='Persson (4.18) = euler',
         doc='current prediction: explicit Euler, or exact decay + mid-sample EMF angle'))
@@ -72,6 +77,8 @@ class EkfConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.model == 'dq_decoupled' and self.estimate_resistance:
+            raise ConfigError('ekf.estimate_resistance needs ekf.model = stator_frame')
         if self.estimate_resistance and self.discretisation != 'euler':
             raise ConfigError('ekf.estimate_resistance = true needs ekf.discretisation = '
                               f'euler, not {self.discretisation!r}')
@@ -251,14 +258,26 @@ class FilterpyEkf(_EkfBase):
         """Persson's 5 x 5 block of P, row-major (the message's covariance)."""
         return tuple(self.kf.P[:5, :5].ravel().tolist())
 
-    def update(self, i_ab) -> None:
-        """Measurement update with the measured currents (A), then symmetrise P (4.23)."""
+    def update(self, i_ab, positions=()) -> None:
+        """
+        Measurement update with the measured currents (A), then symmetrise P (4.23); then
+        one row per position sensor, (reading, variance) in ``positions``.
+        """
         z = np.asarray(i_ab, dtype=float)
         H = np.hstack([np.eye(2), np.zeros((2, self.cfg.n_states - 2))])
         self.kf.update(z, lambda _x: H, lambda x: x[:2])
         self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
         self.innovation = (float(self.kf.y[0]), float(self.kf.y[1]))
         self.nis = float(self.kf.y @ self.kf.SI @ self.kf.y)
+        for z_p, variance in positions:
+            self._update_position(z_p, variance)
+
+    def _update_position(self, z: float, variance: float) -> None:
+        """A position row, Zhou (3.9): H = e_4, processed after the currents (R diagonal)."""
+        P = self.kf.P
+        K = P[:, 3] / (P[3, 3] + variance)
+        self.kf.x = self.kf.x + K * (z - self.kf.x[3])
+        self.kf.P = P - np.outer(K, P[3, :])
 
     def predict(self, u_ab) -> None:
         """Time update to the next sample with the voltage applied over it (V)."""
@@ -293,8 +312,11 @@ class FastEkf(_EkfBase):
     def P_flat(self) -> tuple:
         return tuple(v for row in self.P for v in row)
 
-    def update(self, i_ab) -> None:
-        """Measurement update P = P - K S K^T, Persson (4.9), then symmetrise (4.23)."""
+    def update(self, i_ab, positions=()) -> None:
+        """
+        Measurement update P = P - K S K^T, Persson (4.9), then symmetrise (4.23); then one
+        row per position sensor, (reading, variance) in ``positions``.
+        """
         P, x = self.P, self.x
         y0 = i_ab[0] - x[0]
         y1 = i_ab[1] - x[1]
@@ -312,6 +334,18 @@ class FastEkf(_EkfBase):
         self.P = [[0.5 * (newP[i][j] + newP[j][i]) for j in range(5)] for i in range(5)]
         self.innovation = (y0, y1)
         self.nis = y0 * (i00 * y0 + i01 * y1) + y1 * (i01 * y0 + i11 * y1)
+        for z_p, variance in positions:
+            self._update_position(z_p, variance)
+
+    def _update_position(self, z: float, variance: float) -> None:
+        """A position row, Zhou (3.9): H = e_4, processed after the currents (R diagonal)."""
+        P = self.P
+        p3 = P[3]
+        s = p3[3] + variance
+        K = [v / s for v in p3]           # P symmetric: P H^T = row 3
+        y = z - self.x[3]
+        self.x = [xi + k * y for xi, k in zip(self.x, K)]
+        self.P = [[pij - k * b for pij, b in zip(row, p3)] for row, k in zip(P, K)]
 
     def predict(self, u_ab) -> None:
         """Time update P = F P F^T + Q, written out for the zeros of F."""
@@ -342,5 +376,8 @@ def make_ekf(mp, cfg: EkfConfig, T_s: float, position: float, position_std: floa
     Return the configured implementation initialised at ``position`` (m); FastEkf is
     written out for Persson's 5 states, so the resistance state runs on filterpy.
     """
+    if cfg.model == 'dq_decoupled':
+        from motor_drive.core.estimation.dq_kalman import DqKalman
+        return DqKalman(mp, cfg, T_s, position, position_std)
     cls = FastEkf if cfg.implementation == 'fast' and cfg.n_states == 5 else FilterpyEkf
     return cls(mp, cfg, T_s, position, position_std)

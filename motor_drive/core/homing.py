@@ -4,8 +4,9 @@ Sensorless homing: find the pole pair at the lower end stop (beyond the thesis).
 MAM and DC alignment know theta_e, but not which electrical period the glider is in. The
 end stop is an index (Persson §4.9 asks for one): drive towards it at ``homing_speed`` with
 ``homing_current``, detect the stall (the position estimate moved less than 40 um in the
-last 20 ms, i.e. a mean speed below 2 mm/s, while the reference is beyond the stop), then shift the estimate by the whole periods that put it on
-x_min. A whole-period shift leaves theta_e, and so the EKF's dynamics, unchanged.
+last 20 ms, i.e. a mean speed below 2 mm/s, while the reference is beyond the stop), then
+shift the estimate by the whole periods that put it on x_min. A whole-period shift leaves
+theta_e, and so the EKF's dynamics, unchanged.
 
 ``Homing.step`` runs one sample; the drive controller owns it (DriveController), so the
 in-process runner and the position_controller node home the same way.
@@ -14,7 +15,8 @@ in-process runner and the position_controller node home the same way.
 import collections
 import dataclasses
 
-from motor_drive.core.control.position import ControllerConfig, ControlOutput, PositionController
+from motor_drive.core.control.output import ControlOutput
+from motor_drive.core.control.position import ControllerConfig, PositionController
 
 __all__ = ['Homing', 'STALL_SPEED', 'STALL_TIME', 'LEAD_MAX']
 

@@ -7,6 +7,7 @@ import dataclasses
 import math
 
 from motor_drive.core.config import check_fields, spec
+from motor_drive.core.errors import ConfigError
 
 __all__ = ['LoadConfig']
 
@@ -16,10 +17,16 @@ class LoadConfig:
     """
     Load force F_L opposing +x, with the sign of Persson (6.21): m dv/dt = F_em - K_f v - F_L.
 
-    F_L = constant + spring_F0 + spring_k (x - spring_x0) + viscous v + coulomb sign(v).
+    F_L = constant + spring_F0 + spring_k (x - spring_x0) + viscous v + friction(v), with
+    the dry friction (Coulomb, and static above it near rest: a Stribeck curve)
+
+        friction(v) = (coulomb + (static - coulomb) exp(-(v / stribeck_v)^2)) tanh(v / v_eps)
+
+    times ``negative_factor`` for v < 0 (a rig that rubs more one way, Zhou §5.3).
     The L-E3 spring (Persson §6.7.3, Fig. 6.32) always pulls towards -x with 7-17 N over
     30-80 mm: spring_F0 = 7 N, spring_k = 200 N/m, spring_x0 = 0.03 m (digest's law).
-    Coulomb friction uses tanh(v / coulomb_v_eps) so the integrator sees a smooth force.
+    The tanh lets the integrator see a smooth force: below v_eps the axis creeps instead of
+    sticking; keep static / (v_eps J) well inside RK4's stable step (2.8 per substep).
     """
 
     constant: float = dataclasses.field(default=0.0, metadata=spec('N', ge=-1e4, le=1e4))
@@ -29,6 +36,12 @@ class LoadConfig:
     viscous: float = dataclasses.field(default=0.0, metadata=spec('N s/m', ge=0.0, le=1e4))
     coulomb: float = dataclasses.field(default=0.0, metadata=spec('N', ge=0.0, le=1e4))
     coulomb_v_eps: float = dataclasses.field(default=1e-3, metadata=spec('m/s', gt=0.0, le=1.0))
+    static: float = dataclasses.field(default=0.0, metadata=spec(
+        'N or N m', ge=0.0, le=1e4, doc='breakaway friction at rest; 0: as coulomb (none)'))
+    stribeck_v: float = dataclasses.field(default=0.05, metadata=spec(
+        'm/s or rad/s', gt=0.0, le=100.0, doc='speed over which static falls to coulomb'))
+    negative_factor: float = dataclasses.field(default=1.0, metadata=spec(
+        '', ge=0.0, le=10.0, doc='dry friction moving towards -x, relative to +x'))
     # Persson §7.6.3 (H3): at 0.087 s the DC motor's load rises to a 0.45 N m peak in
     # < 0.5 ms, then settles just below 0.3 N m; modelled as a linear rise to step_peak over
     # step_rise, then an exponential approach to step_level with time constant step_decay
@@ -41,6 +54,9 @@ class LoadConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.static and self.static < self.coulomb:
+            raise ConfigError(f'load.static = {self.static} is below load.coulomb = '
+                              f'{self.coulomb}: breakaway friction is at least the sliding one')
 
     @property
     def timed(self) -> bool:
@@ -62,6 +78,15 @@ class LoadConfig:
         f = self.constant + self.viscous * v_p
         if self.spring_F0 or self.spring_k:
             f += self.spring_F0 + self.spring_k * (x_p - self.spring_x0)
-        if self.coulomb:
-            f += self.coulomb * math.tanh(v_p / self.coulomb_v_eps)
+        if self.coulomb or self.static:
+            f += self.dry_friction(v_p)
         return f
+
+    def dry_friction(self, v_p: float) -> float:
+        """The Coulomb + static part at speed v_p (N or N m, opposing the motion)."""
+        level = self.coulomb
+        if self.static:
+            level += (self.static - self.coulomb) * math.exp(-(v_p / self.stribeck_v) ** 2)
+        if v_p < 0.0:
+            level *= self.negative_factor
+        return level * math.tanh(v_p / self.coulomb_v_eps)

@@ -7,7 +7,7 @@ import numpy as np
 from motor_drive.core.transforms import inverse_clarke, wrap_angle
 
 __all__ = ['summarise', 'summarise_speed', 'sewing_summary', 'segment_final_errors',
-           'final_errors_by_reference', 'holding']
+           'final_errors_by_reference', 'holding', 'tracking_pp', 'reversals']
 
 MOVING_SPEED = 0.01     # m/s: |v| above which the glider counts as moving
 
@@ -179,3 +179,26 @@ def sewing_summary(trace) -> dict:
         'max_position_estimate_error_deg': math.degrees(off),
         'lost_steps': int(off // STEP_ANGLE),
     }
+
+
+def reversals(t, r) -> list:
+    """Times (s) at which the reference position turns back (its speed changes sign)."""
+    dr = np.sign(np.diff(r))
+    moving = np.flatnonzero(dr != 0)
+    turns = moving[1:][dr[moving[1:]] != dr[moving[:-1]]]
+    return [float(t[i]) for i in turns]
+
+
+def tracking_pp(trace, t_initial: float) -> dict:
+    """
+    Zhou Table 5.1: the peak-to-peak of r - x (mechanical degrees) against the encoder (the
+    truth), over the initial dynamic [0, t_initial) ("I") and the running rest ("R").
+    """
+    t, e = trace['t'] - trace['t'][0], np.degrees(trace['x_ref'] - trace['encoder'])
+    out = {'pp_deg_mech': float(np.ptp(e))}
+    initial = t < t_initial
+    if initial.any() and (~initial).any():
+        out['pp_initial_deg_mech'] = float(np.ptp(e[initial]))
+    if (~initial).any():
+        out['pp_running_deg_mech'] = float(np.ptp(e[~initial]))
+    return out

@@ -131,7 +131,8 @@ class SimulatedPlant:
             k=self.k, t=self.k * self.inverter.T_s, i_abc=i_abc, i_ab=stator_currents(i_abc),
             u_ab=self._u_now, u_dc=self.inverter.u_dc, encoder_position=pos,
             encoder_velocity=self.x[2], output_enabled=self.enabled,
-            mrps_angle=self.mrps.read(self.x[3]) if self.mrps is not None else math.nan)
+            mrps_angle=(self.mrps.read(self.x[3], self.k * self.inverter.T_s)
+                        if self.mrps is not None else math.nan))
 
     def truth(self) -> TruthSample:
         """Return the true state at sample k."""

@@ -11,10 +11,12 @@ import pathlib
 
 import numpy as np
 
-from motor_drive.core.config import check_fields, from_dict, load_yaml, spec, unflatten
+from motor_drive.core.config import (check_fields, config_dir, from_dict, load_yaml, spec,
+                                     unflatten)
 from motor_drive.core.control.position import ControllerConfig
 from motor_drive.core.drive import DriveController, DriveEstimator, STATUS_TRACKING
 from motor_drive.core.ekf import EkfConfig
+from motor_drive.core.estimation.position_sensor import PositionSensor, PositionSensorConfig
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
 from motor_drive.core.motors import motor_kind, plant_motor
@@ -36,17 +38,8 @@ from motor_drive.core.startup import (detect, Redetection, StartupConfig, Startu
                                       with_homing)
 from motor_drive.core.trace import Trace
 
-__all__ = ['RunConfig', 'ModelError', 'DriveConfig', 'load_scenario', 'run_in_process',
+__all__ = ['merge', 'RunConfig', 'ModelError', 'DriveConfig', 'load_scenario', 'run_in_process',
            'config_dir', 'build_blocks', 'drive_estimator', 'drive_controller']
-
-
-def config_dir() -> pathlib.Path:
-    """Return the package's config/ directory (source tree or installed share/)."""
-    here = pathlib.Path(__file__).resolve().parents[2] / 'config'
-    if here.is_dir():
-        return here
-    from ament_index_python.packages import get_package_share_directory
-    return pathlib.Path(get_package_share_directory('motor_drive')) / 'config'
 
 
 @dataclasses.dataclass(frozen=True)
@@ -108,9 +101,11 @@ class DriveConfig:
     mam: MamPhysicsConfig = MamPhysicsConfig()
     pulses: PulsePhysicsConfig = PulsePhysicsConfig()
     mrps: MrpsConfig = MrpsConfig()
+    position_sensor: PositionSensorConfig = PositionSensorConfig()
     dc_alignment: DcAlignmentConfig = DcAlignmentConfig()
 
     def __post_init__(self) -> None:
+        self._check_sensor()
         mp = self.motor
         unit = mp.position_unit
         if not mp.x_min <= self.run.x0 <= mp.x_max:
@@ -121,6 +116,22 @@ class DriveConfig:
         elif self.startup.homing:
             raise ConfigError(f'startup.homing needs controller.design = lq_position, not '
                               f'{self.controller.design!r} (homing is a position move)')
+
+    def _check_sensor(self) -> None:
+        """The controller's feedback, the estimator's position sensor and the plant's MRPS agree."""
+        source = self.position_sensor.source
+        if source == 'none' and self.controller.feedback == 'sensor':
+            raise ConfigError('controller.feedback = sensor needs a position sensor '
+                              '(position_sensor.source)')
+        if source != 'none' and self.controller.feedback == 'encoder':
+            raise ConfigError(f'controller.feedback = encoder reads the encoder directly: with '
+                              f'position_sensor.source = {source!r} use feedback sensor (its '
+                              f'reading) or estimate (the EKF\'s)')
+        if self.ekf.model == 'dq_decoupled' and source == 'none':
+            raise ConfigError('ekf.model = dq_decoupled needs a position sensor '
+                              '(position_sensor.source; Zhou §3.2.2: at least one angle)')
+        if 'mrps' in self.position_sensor.uses and not self.mrps.enabled:
+            raise ConfigError(f'position_sensor.source = {source!r} needs mrps.enabled = true')
 
     @property
     def drive_model(self) -> MotorParams:
@@ -170,12 +181,12 @@ def drive_config_class(kind: str):
 PROFILES = ('exact', 'real_motor')
 
 
-def _merge(base: dict, top: dict) -> dict:
+def merge(base: dict, top: dict) -> dict:
     """Return ``base`` updated by ``top``, nested mappings merged key by key."""
     out = dict(base)
     for key, value in top.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
-            value = _merge(out[key], value)
+            value = merge(out[key], value)
         out[key] = value
     return out
 
@@ -217,9 +228,9 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
             if section in motor:
                 data[section] = {**motor[section], **data.get(section, {})}
     # the profile sits under the scenario (which may override single values of it)
-    data = _merge(load_profile(profile, data.get('motor', {}).get('kind', 'linear_pmsm')), data)
+    data = merge(load_profile(profile, data.get('motor', {}).get('kind', 'linear_pmsm')), data)
     for key, value in (overrides or {}).items():
-        data = _merge(data, {key: unflatten(value)})
+        data = merge(data, {key: unflatten(value)})
     try:
         # the motor's kind picks its parameter set (motors.MOTOR_KINDS)
         cls = CONFIG_CLASSES[motor_kind(data.get('motor', {}))]
@@ -230,8 +241,13 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
 
 def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
     """The drive's EKF + lock monitor for ``cfg`` (graph node and in-process alike)."""
+    sensor = None
+    if cfg.position_sensor.source != 'none':
+        sensor = PositionSensor(cfg.position_sensor, cfg.inverter.T_s, cfg.mrps.name,
+                                cfg.motor.name, cfg.drive_model)
     est = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
-                         cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing)
+                         cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing,
+                         sensor=sensor)
     if cfg.run.upset_at >= 0.0:
         est.upset = (int(round(cfg.run.upset_at / cfg.inverter.T_s)),
                      cfg.run.upset_angle / 360.0 * cfg.drive_model.pole_period)

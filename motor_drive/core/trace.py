@@ -10,7 +10,7 @@ FIELDS = {
     'i_ab_true': 2, 'load_true': 1, 'temperature_true': 1, 'x_hat': 5, 'R_hat': 1,
     'theta_hat': 1, 'nis': 1, 'status': 1,
     'x_ref': 1, 'u_cmd': 2, 'enabled': 1, 'i_dq': 2, 'i_dq_ref': 2,
-    'encoder': 1, 'mrps': 1,
+    'encoder': 1, 'mrps': 1, 'x_sensor': 1,
 }
 
 
@@ -47,6 +47,7 @@ class Trace:
         d['theta_hat'][i] = est.theta_e
         d['nis'][i] = est.nis
         d['R_hat'][i] = est.resistance
+        d['x_sensor'][i] = est.sensor_position
         d['status'][i] = est.status
         d['x_ref'][i] = cmd.position_ref
         d['u_cmd'][i] = cmd.u_ab

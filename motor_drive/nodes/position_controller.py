@@ -149,9 +149,11 @@ class PositionControllerNode(Node):
         self.est[est.k] = est
         self.try_step(est.k)
 
-    def reference_at(self, t: float, x: float = 0.0) -> float:
-        """Reference at scenario time t (estimate x): the last position_command, or the profile."""
-        return self.commanded if self.commanded is not None else self.reference(t, x)
+    def active_reference(self):
+        """The last position_command (held), or the profile (with its motion, if it has one)."""
+        if self.commanded is None:
+            return self.reference
+        return lambda _t, _x=0.0: self.commanded
 
     def try_step(self, k: int, timed_out: bool = False) -> None:
         if k not in self.meas or self.shifting is not None:
@@ -165,7 +167,7 @@ class PositionControllerNode(Node):
         if est is None and not self.sensored:
             cmd = self.controller.disabled(k)
         else:
-            cmd = self.controller.step(meas, est, self.reference_at)
+            cmd = self.controller.step(meas, est, self.active_reference())
         if cmd.fault and self.diag.level != ERROR:
             self.diag.set(ERROR, f'output disabled: {cmd.fault}')
         elif self.diag.message.startswith('waiting'):

@@ -9,7 +9,9 @@ import dataclasses
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.control.lq import lq_gains, position_plant
+from motor_drive.core.control.output import ControlOutput
 from motor_drive.core.control.pi import PiController
+from motor_drive.core.control.pid_position import PidPositionConfig
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.inverter import limit_voltage
 from motor_drive.core.motors.stator_frame import MotorParams
@@ -73,34 +75,25 @@ class ControllerConfig:
     hold_window: float = dataclasses.field(default=2e-3, metadata=spec(
         'm', ge=0.0, le=1.0, doc='|r - x| below which the locking rule (6.46) is active'))
     feedback: str = dataclasses.field(default='estimate', metadata=spec(
-        choices=('estimate', 'encoder'), doc='sensorless (EKF) or sensored (L-S1)'))
+        choices=('estimate', 'encoder', 'sensor'),
+        doc='sensorless (EKF), the encoder read directly (L-S1), or the estimator\'s '
+            'processed position sensor (position_sensor: encoder, MRPS, MRPS + LRHC; Zhou)'))
     load_feedforward: bool = dataclasses.field(default=False, metadata=spec(
         doc='beyond the thesis: add the EKF load estimate to the force reference, '
             'i_q_ref += F_L / (3/2 K_m); the LQ alone leaves F_L / (3/2 K_m K_r) static error'))
     design: str = dataclasses.field(default='lq_position', metadata=spec(
-        choices=('lq_position', 'pi_speed'), source='Persson §6.5.2 / §7.5',
-        doc='LQ position loop (the linear motor) or the HSM speed PI cascade; the reference '
-            'is a position (m or rad) or a speed (m/s or rad/s)'))
+        choices=('lq_position', 'pi_speed', 'pid_position'),
+        source='Persson §6.5.2 / §7.5, Zhou §2.4',
+        doc='LQ position loop (the linear motor), the HSM speed PI cascade, or Zhou\'s PID '
+            'designs (i)-(iv); the reference is a position (m or rad) or a speed (m/s or rad/s)'))
     speed: SpeedPiConfig = SpeedPiConfig()
+    pid: PidPositionConfig = PidPositionConfig()
 
     def __post_init__(self) -> None:
         check_fields(self)
         if self.hold_current > self.i_max:
             raise ConfigError(f'hold_current = {self.hold_current} A must be <= i_max = '
                               f'{self.i_max} A')
-
-
-@dataclasses.dataclass(frozen=True)
-class ControlOutput:
-    """Voltage command and the dq quantities behind it."""
-
-    u_ab: tuple
-    i_d: float
-    i_q: float
-    i_d_ref: float
-    i_q_ref: float
-    u_d: float
-    u_q: float
 
 
 class PositionController:

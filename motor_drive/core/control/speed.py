@@ -16,7 +16,8 @@ the thesis's numbers and units; the controller converts.
 import math
 
 from motor_drive.core.control.pi import PiController
-from motor_drive.core.control.position import ControlOutput, SpeedPiConfig
+from motor_drive.core.control.output import ControlOutput
+from motor_drive.core.control.position import SpeedPiConfig
 from motor_drive.core.inverter import limit_voltage
 from motor_drive.core.motors.stator_frame import MotorParams
 from motor_drive.core.transforms import inverse_park, park

@@ -22,7 +22,9 @@ import yaml
 from motor_drive.core.config import load_yaml
 from motor_drive.core.errors import ConfigError
 
-__all__ = ['LrhcModel', 'fit', 'wrap_pi', 'Unwrapper']
+__all__ = ['LrhcModel', 'fit', 'wrap_pi', 'Unwrapper', 'RESIDUAL_LIMIT_DEG_EL']
+
+RESIDUAL_LIMIT_DEG_EL = 10.0      # Zhou §4.1.2, Fig. 4.3b
 
 
 def wrap_pi(a):
@@ -51,19 +53,38 @@ class LrhcModel:
     def order(self) -> int:
         return (len(self.coefficients) - 1) // 2
 
+    def truncated(self, order: int) -> 'LrhcModel':
+        """The fit with harmonics 1..order only (0: the bias, the sensors' alignment)."""
+        return dataclasses.replace(self, coefficients=self.coefficients[:2 * order + 1])
+
     def error(self, theta_sensor):
         """The fitted error e (rad) at the sensor's angle(s)."""
-        e = _regressors(theta_sensor, self.order) @ np.asarray(self.coefficients)
-        return e if np.ndim(theta_sensor) else float(e[0])
+        if not np.ndim(theta_sensor):
+            return self._error_scalar(float(theta_sensor))
+        return _regressors(theta_sensor, self.order) @ np.asarray(self.coefficients)
+
+    def _error_scalar(self, theta: float) -> float:
+        """The same sum for one reading, per sample: e^{i n theta} by repeated rotation."""
+        c = self.coefficients
+        z1 = complex(math.cos(theta), math.sin(theta))
+        z, e = z1, c[0]
+        for n in range(1, self.order + 1):
+            e += c[2 * n - 1] * z.imag + c[2 * n] * z.real
+            z *= z1
+        return e
 
     def compensate(self, theta_sensor):
         """theta_MRPS + e(theta_MRPS), Zhou §4.1 (rad, wrapped into [0, 2 pi))."""
+        if not np.ndim(theta_sensor):
+            return (theta_sensor + self._error_scalar(float(theta_sensor))) % (2 * math.pi)
         return np.remainder(np.asarray(theta_sensor) + self.error(theta_sensor), 2 * math.pi)
 
-    def save(self, path, residual_pp_deg: float = math.nan) -> None:
+    def save(self, path, residual_pp_deg: float = math.nan,
+             residual_max_deg_el: float = math.nan) -> None:
         data = {'lrhc': {'sensor': self.sensor, 'motor': self.motor, 'order': self.order,
                          'coefficients_rad': [float(c) for c in self.coefficients],
-                         'validation_residual_pp_deg_mech': float(residual_pp_deg)}}
+                         'validation_residual_pp_deg_mech': float(residual_pp_deg),
+                         'validation_residual_max_deg_el': float(residual_max_deg_el)}}
         pathlib.Path(path).write_text(
             '# LRHC fit (Zhou 2018 (4.1)): e = c + sum a_n sin(n theta) + b_n cos(n theta),\n'
             '# theta the sensor\'s mechanical angle; valid for this installation only\n'
@@ -79,6 +100,11 @@ class LrhcModel:
             if d.get(key) != want:
                 raise ConfigError(f'{path}: an LRHC fit for {key} {d.get(key)!r}, not for '
                                   f'{want!r}: refit on this installation')
+        residual = float(d.get('validation_residual_max_deg_el', math.nan))
+        if residual > RESIDUAL_LIMIT_DEG_EL:
+            raise ConfigError(f'{path}: the fit left {residual:.1f} deg el on its validation '
+                              f'half, more than Zhou\'s +-{RESIDUAL_LIMIT_DEG_EL:g} deg el '
+                              f'(Fig. 4.3b): not usable for the Park transform; recalibrate')
         c = tuple(float(v) for v in d['coefficients_rad'])
         if len(c) % 2 != 1 or not all(math.isfinite(v) for v in c):
             raise ConfigError(f'{path}: coefficients_rad must be 2k + 1 finite numbers')

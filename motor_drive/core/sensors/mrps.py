@@ -45,6 +45,11 @@ class MrpsConfig:
         'bit', ge=0, le=24, source='digest §8.3', doc='resolution per revolution; 0 = none'))
     phase_seed: int = dataclasses.field(default=17, metadata=spec(
         '', ge=0, le=2 ** 63 - 1, doc='the harmonics\' phases: this installation'))
+    failure: str = dataclasses.field(default='none', metadata=spec(
+        choices=('none', 'nan', 'stuck'), doc='a sensor fault from failure_time on (tests, '
+        'demonstrations): no reading, or the last reading repeated'))
+    failure_time: float = dataclasses.field(default=0.0, metadata=spec(
+        's', ge=0.0, le=1e4, doc='plant time of the failure'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -64,14 +69,23 @@ class Mrps:
         phases = np.random.default_rng([cfg.phase_seed, 3]).uniform(0, 2 * math.pi, len(orders))
         self.terms = [(n, math.radians(a), p) for n, a, p in zip(orders, amps, phases)]
         self.step = 2 * math.pi / 2 ** cfg.bits if cfg.bits else 0.0
+        self.last = None
 
     def error(self, theta: float) -> float:
         """The systematic error (rad) at the true angle theta (rad), noise aside."""
         return math.radians(self.cfg.offset) + sum(a * math.sin(n * theta + p)
                                                    for n, a, p in self.terms)
 
-    def read(self, theta: float) -> float:
-        """One reading (rad, in [0, 2 pi))."""
+    def read(self, theta: float, t: float = 0.0) -> float:
+        """One reading (rad, in [0, 2 pi)) at plant time t (s)."""
+        if self.cfg.failure != 'none' and t >= self.cfg.failure_time:
+            if self.cfg.failure == 'nan' or self.last is None:
+                return math.nan
+            return self.last
+        self.last = self._read(theta)
+        return self.last
+
+    def _read(self, theta: float) -> float:
         noise = math.radians(self.cfg.noise_std) * float(self.rng.standard_normal())
         out = (theta + self.error(theta) + noise) % (2 * math.pi)
         if self.step:
