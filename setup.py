@@ -20,7 +20,9 @@ setup(
         ('share/' + package_name + '/config/scenarios', glob.glob('config/scenarios/*.yaml')),
         ('share/' + package_name + '/config/mam', glob.glob('config/mam/*.csv')),
         ('share/' + package_name + '/config/pulses', glob.glob('config/pulses/*.csv')),
-        ('share/' + package_name + '/config/profiles', glob.glob('config/profiles/*.yaml')),
+        ('share/' + package_name + '/config/profiles',
+         glob.glob('config/profiles/*.yaml') + glob.glob('config/profiles/*.csv')),
+        ('share/' + package_name + '/config/lrhc', glob.glob('config/lrhc/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -43,6 +45,7 @@ setup(
             'motor_drive_standstill = motor_drive.tools.standstill:main',
             'motor_drive_startstop = motor_drive.tools.startstop:main',
             'motor_drive_lrhc = motor_drive.tools.lrhc:main',
+            'motor_drive_zhou = motor_drive.tools.zhou:main',
         ],
     },
 )

@@ -7,7 +7,8 @@ import numpy as np
 from motor_drive.core.transforms import inverse_clarke, wrap_angle
 
 __all__ = ['summarise', 'summarise_speed', 'sewing_summary', 'segment_final_errors',
-           'final_errors_by_reference', 'holding', 'tracking_pp', 'reversals']
+           'final_errors_by_reference', 'holding', 'tracking_pp', 'reversals',
+           'summarise_tracking']
 
 MOVING_SPEED = 0.01     # m/s: |v| above which the glider counts as moving
 
@@ -202,3 +203,29 @@ def tracking_pp(trace, t_initial: float) -> dict:
     if (~initial).any():
         out['pp_running_deg_mech'] = float(np.ptp(e[~initial]))
     return out
+
+
+def summarise_tracking(trace, t_initial: float) -> dict:
+    """
+    The metrics of a position run of the (rotary, two-winding) stepper on a sensor, Zhou
+    2018: Table 5.1's p-p figures, the reversal times, and the drive's health.
+    """
+    t, v = trace['t'], trace['v_true']
+    ang_err = wrap_angle(trace['theta_hat'] - trace['theta_true'])
+    return {
+        'samples': int(len(t)),
+        'duration_s': float(t[-1] - t[0] + (t[1] - t[0])) if len(t) > 1 else 0.0,
+        **tracking_pp(trace, t_initial),
+        'reversals_s': reversals(t, trace['x_ref']),
+        'max_position_estimate_error_deg': float(np.degrees(np.max(np.abs(
+            trace['x_hat'][:, 3] - trace['x_true'])))),
+        'angle_error_rms_deg_el': float(np.degrees(np.sqrt(np.mean(ang_err ** 2)))),
+        'angle_error_max_deg_el': float(np.degrees(np.max(np.abs(ang_err)))),
+        'peak_speed_rpm': float(RPM * np.max(np.abs(v))),
+        'peak_current_a': float(np.max(np.abs(trace['i_ab_true']))),
+        'peak_phase_voltage_v': float(np.max(np.abs(trace['u_ab']))),
+        'final_load_estimate_nm': float(trace['x_hat'][-1, 4]),
+        'final_load_true_nm': float(trace['load_true'][-1]),
+        'lock_lost': bool(np.any(trace['status'] == 2)),
+        'output_disabled_samples': int(np.sum(trace['enabled'] == 0)),
+    }

@@ -21,7 +21,7 @@ import numpy as np
 from rosbags.rosbag2 import Reader
 
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.estimation.lrhc import fit, wrap_pi
+from motor_drive.core.estimation.lrhc import fit, RESIDUAL_LIMIT_DEG_EL, wrap_pi
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.core.sensors.mrps import Mrps, MrpsConfig
 from motor_drive.tools.bag import typestore
@@ -29,7 +29,7 @@ from motor_drive.tools.scenarios import resolve_scenario
 
 __all__ = ['calibrate', 'main']
 
-RESIDUAL_LIMIT_DEG_EL = 10.0      # Zhou §4.1.2, Fig. 4.3b
+ZHOU_MOTOR = 'Zhou 2018 HSM (assumed data)'     # config/motors/zhou_2018_hsm.yaml
 
 
 def simulated_run(path: pathlib.Path, revolutions: float = 2.0, n: int = 40000,
@@ -43,7 +43,7 @@ def simulated_run(path: pathlib.Path, revolutions: float = 2.0, n: int = 40000,
     return path
 
 
-def scenario_run(name: str, path: pathlib.Path) -> pathlib.Path:
+def scenario_run(name: str, path: pathlib.Path) -> tuple:
     """Run a calibration scenario in-process; write its (encoder, MRPS) samples as CSV."""
     cfg = load_scenario(resolve_scenario(name))
     if not cfg.mrps.enabled:
@@ -52,7 +52,7 @@ def scenario_run(name: str, path: pathlib.Path) -> pathlib.Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savetxt(path, np.column_stack([trace['encoder'], trace['mrps']]), delimiter=',',
                header='encoder_rad,sensor_rad', fmt='%.9f')
-    return path
+    return path, cfg.motor.name
 
 
 def bag_samples(path) -> tuple:
@@ -140,20 +140,27 @@ def main(argv=None) -> int:
     src.add_argument('--simulate', action='store_true',
                      help='the simulated MRPS alone, turned at constant speed')
     cal.add_argument('--sensor', default='MRPS (Zhou 2018)', help='the sensor the fit is for')
-    cal.add_argument('--motor', default='Sonceboz 6600-20')
+    cal.add_argument('--motor', default=None, help='the motor the fit is for (default: the '
+                     f'scenario\'s, else {ZHOU_MOTOR!r})')
     cal.add_argument('--pole-pairs', type=int, default=50)
     cal.add_argument('--order', type=int, default=10, help='harmonics fitted (Zhou: 10)')
     cal.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/lrhc/lrhc.yaml'))
-    cal.add_argument('--force', action='store_true', help='write even a poor fit')
+    cal.add_argument('--force', action='store_true',
+                     help='write even a poor fit (the drive refuses to use it)')
     args = ap.parse_args(argv)
     try:
+        motor = args.motor or ZHOU_MOTOR
         if args.bag:
             encoder, sensor = bag_samples(args.bag)
         else:
             csv = args.out.parent / 'slow_run.csv'
-            csv = (args.csv or (scenario_run(args.scenario, csv) if args.scenario
-                                else simulated_run(csv)))
-            encoder, sensor = _read_csv(csv)
+            if args.scenario:
+                csv, motor = scenario_run(args.scenario, csv)
+                motor = args.motor or motor
+            elif not args.csv:
+                csv = simulated_run(csv)
+            encoder, sensor = _read_csv(args.csv or csv)
+        args.motor = motor
         model, r = calibrate(encoder, sensor, args.sensor, args.motor, args.pole_pairs,
                              args.order)
     except ConfigError as exc:
@@ -175,7 +182,7 @@ def main(argv=None) -> int:
         print(f'motor_drive_lrhc: validation residual {r["residual_max_deg_el"]:.1f} deg el '
               f'> {RESIDUAL_LIMIT_DEG_EL:.0f}: not written (--force writes it)', file=sys.stderr)
         return 1
-    model.save(args.out, r['residual_pp_deg_mech'])
+    model.save(args.out, r['residual_pp_deg_mech'], r['residual_max_deg_el'])
     print(f'written {args.out} and {args.out.with_suffix(".png")}')
     return 0
 

@@ -6,7 +6,8 @@ import pathlib
 
 import numpy as np
 
-from motor_drive.core.metrics import sewing_summary, summarise, summarise_speed
+from motor_drive.core.metrics import (reversals, sewing_summary, summarise, summarise_speed,
+                                      summarise_tracking)
 from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['write_report', 'format_report', 'startup_summary', 'format_startup']
@@ -33,6 +34,8 @@ KEYS = (('final_position_error_mm', 'final position error', 'mm'),
         ('cycles_per_s', 'sewing machine: cycles per second', '1/s'),
         ('max_position_estimate_error_deg', 'largest |position estimate - true|', 'deg mech'),
         ('lost_steps', 'lost steps (1.8 deg each)', ''),
+        ('pp_initial_deg_mech', 'tracking error p-p, initial (Zhou Table 5.1 I)', 'deg mech'),
+        ('pp_running_deg_mech', 'tracking error p-p, running (Zhou Table 5.1 R)', 'deg mech'),
         ('winding_temperature_end_c', 'winding temperature at the end', 'degC'),
         ('resistance_estimate_end_ohm', 'resistance estimate at the end', 'ohm'))
 
@@ -72,14 +75,23 @@ def format_startup(su: dict) -> str:
             f'{scale * su["true_x0_m"]:.2f} {unit})')
 
 
-def plot(trace, path, title: str, motor=None, speed: bool = False) -> None:
-    """Write the run's plot: position (or speed), angle error, currents, voltages, load."""
+def plot(trace, path, title: str, motor=None, speed: bool = False,
+         tracking: bool = False) -> None:
+    """
+    Write the run's plot: position (or speed, or the tracking error with the reversals
+    marked), angle error, currents, voltages, load.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     t = trace['t'] * 1e3
     fig, ax = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
-    if speed:
+    if tracking:        # Zhou Table 5.1: r - x against the encoder, reversals dotted
+        ax[0].plot(t, np.degrees(trace['x_ref'] - trace['encoder']), lw=0.8, label='r - x')
+        for tr in reversals(trace['t'], trace['x_ref']):
+            ax[0].axvline(tr * 1e3, color='grey', lw=0.6, ls=':')
+        ax[0].set_ylabel('r - x [deg mech]')
+    elif speed:
         rpm = 60.0 / (2.0 * np.pi)
         ax[0].plot(t, trace['x_ref'] * rpm, 'k--', label='reference')
         ax[0].plot(t, trace['v_true'] * rpm, label='true')
@@ -118,9 +130,13 @@ def write_report(trace, out_dir, cfg, extra: dict = None, make_plot: bool = True
     """Write summary.json (and plot.png) to ``out_dir``; return the summary."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    metrics = (summarise_speed(trace, cfg.motor.phases, cfg.load.step_time)
-               if cfg.controller.design == 'pi_speed'
-               else summarise(trace, cfg.motor.pole_period))
+    design = cfg.controller.design
+    if design == 'pi_speed':
+        metrics = summarise_speed(trace, cfg.motor.phases, cfg.load.step_time)
+    elif design == 'pid_position':
+        metrics = summarise_tracking(trace, cfg.reference.initial_window)
+    else:
+        metrics = summarise(trace, cfg.motor.pole_period)
     if cfg.reference.kind == 'sewing':       # no step to reach: the turning points instead
         for key in ('reference_final_rpm', 'reach_time_s', 'overshoot_rpm',
                     'final_speed_error_rpm', 'speed_ripple_rpm'):
@@ -131,5 +147,5 @@ def write_report(trace, out_dir, cfg, extra: dict = None, make_plot: bool = True
     (out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
     if make_plot and trace.n > 1:
         plot(trace, out / 'plot.png', f'{cfg.run.name}: {cfg.run.description}', cfg.motor,
-             cfg.controller.design == 'pi_speed')
+             cfg.controller.design == 'pi_speed', cfg.controller.design == 'pid_position')
     return summary

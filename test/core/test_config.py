@@ -19,9 +19,10 @@ def _write(tmp_path, text):
 def test_every_shipped_scenario_loads():
     for name in scenario_names():
         cfg = load_scenario(resolve_scenario(name))
-        # h*, z*: the hybrid stepper (Persson ch. 7, Zhou); the others the linear motor
-        hsm = name.startswith(('h', 'z'))
-        assert cfg.motor.name == ('Sonceboz 6600-20' if hsm else 'ETEL ILD 06-030')
+        # h*: Persson's hybrid stepper (ch. 7), z*: Zhou's; the others the linear motor
+        motor = {'h': 'Sonceboz 6600-20', 'z': 'Zhou 2018 HSM (assumed data)'}
+        assert cfg.motor.name == motor.get(name[0], 'ETEL ILD 06-030')
+        assert cfg.motor.kind == ('linear_pmsm' if name[0] not in motor else 'hybrid_stepper')
         assert cfg.n_samples > 0
 
 

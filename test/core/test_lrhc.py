@@ -9,7 +9,7 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.estimation.lrhc import fit, LrhcModel, Unwrapper, wrap_pi
 from motor_drive.core.sensors.mrps import Mrps, MrpsConfig
 
-MOTOR = 'Sonceboz 6600-20'
+MOTOR = 'Zhou 2018 HSM (assumed data)'
 
 
 def _slow_run(revolutions=2.0, n=40000, seed=1, cfg=MrpsConfig()):
@@ -74,6 +74,14 @@ def test_another_installations_fit_is_refused(tmp_path):
     assert LrhcModel.load(tmp_path / 'lrhc.yaml', 'MRPS unit 7', MOTOR).order == 10
     with pytest.raises(ConfigError, match="for sensor 'MRPS unit 7', not for 'MRPS unit 8'"):
         LrhcModel.load(tmp_path / 'lrhc.yaml', 'MRPS unit 8', MOTOR)
+
+
+def test_a_fit_that_misses_zhous_bound_is_refused_by_the_drive(tmp_path):
+    """A fit written with --force (validation residual > 10 deg el) is not used for Park."""
+    theta, reading, _ = _slow_run(n=4000)
+    fit(reading, theta, 'MRPS', MOTOR, k=1).save(tmp_path / 'poor.yaml', 0.6, 14.0)
+    with pytest.raises(ConfigError, match='14.0 deg el on its validation half'):
+        LrhcModel.load(tmp_path / 'poor.yaml', 'MRPS', MOTOR)
 
 
 def test_unwrapper_follows_turns_both_ways():

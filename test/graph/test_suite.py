@@ -117,6 +117,24 @@ def test_the_hybrid_stepper_runs_through_the_same_nodes(tmp_path, domain_id):
                                    err_msg=name)
 
 
+def test_zhous_drive_on_the_low_cost_sensor_runs_through_the_same_nodes(tmp_path, domain_id):
+    """
+    Issue 10 §5: Table 5.1 row 7 (design iii + friction compensation on the MRPS through
+    LRHC, Zhou's dq filter) through the graph: the estimator compensates the sensor, the
+    controller follows it; the in-process trajectory to 1e-12 and the p-p in summary.json.
+    """
+    cfg = load_scenario(resolve_scenario('z_sinusoid'), {'run': {'duration': 0.2}})
+    assert cfg.position_sensor.source == 'mrps_lrhc' and cfg.ekf.model == 'dq_decoupled'
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    graph = read_trace(tmp_path / 'bag')
+    local = run_in_process(cfg)
+    for name in ('x_sensor', 'x_hat', 'x_true', 'u_ab', 'x_ref'):
+        np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+    assert summary['pp_running_deg_mech'] > 0.0 and 'reversals_s' in summary
+
+
 def test_realtime_mode_runs_on_the_wall_clock(tmp_path):
     """Real-time mode: the plant free-runs at the configured rate and counts misses."""
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.04}})   # 500 samples

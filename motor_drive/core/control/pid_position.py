@@ -78,6 +78,7 @@ class PidPositionConfig:
 
 def friction_feedforward(cfg: PidPositionConfig, K_v: float, w_ref: float) -> float:
     """Zhou (2.8): m tanh(w / w_s) below the threshold, K_v w above (the thesis's law)."""
+    # the sign follows w_ref: (2.7) prints sgn inverted, a typo (digest §3.2)
     if cfg.friction_compensation and abs(w_ref) < cfg.fc_threshold:
         return cfg.fc_magnitude * math.tanh(w_ref / cfg.fc_speed)
     return K_v * w_ref

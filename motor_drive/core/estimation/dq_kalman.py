@@ -25,6 +25,7 @@ __all__ = ['DqKalman', 'transition']
 def transition(mp: MotorParams, T_s: float) -> tuple:
     """(Phi, Gamma) of Zhou (3.2), digest §4.2: constant, the coupling is in the input."""
     R, L, K, J = mp.R, mp.L, mp.force_constant, mp.inertia
+    # the extraction lost the sign of Phi(2,3) and the T_s of Phi(3,3) (digest §8.5)
     Phi = np.array([[1 - T_s * R / L, 0, 0, 0, 0],
                     [0, 1 - T_s * R / L, -T_s * K / L, 0, 0],
                     [0, T_s * K / J, 1 - T_s * mp.K_f / J, 0, -T_s / J],

@@ -1,0 +1,31 @@
+# LRHC fit (Zhou 2018 (4.1)): e = c + sum a_n sin(n theta) + b_n cos(n theta),
+# theta the sensor's mechanical angle; valid for this installation only
+# made by: motor_drive_lrhc calibrate --scenario z_lrhc_slow --out config/lrhc/zhou_2018_mrps.yaml
+lrhc:
+  sensor: MRPS (Zhou 2018)
+  motor: Zhou 2018 HSM (assumed data)
+  order: 10
+  coefficients_rad:
+  - -0.0873419774512713
+  - 0.004871480036986782
+  - -0.003686827157317522
+  - 0.004023824279159836
+  - 0.0017243888221074924
+  - -0.0009500305019492313
+  - -0.0002622424721280344
+  - -0.002597277257589286
+  - 0.000391522406128454
+  - 0.00011696887435243645
+  - -0.0004818699175756353
+  - 0.00022396870019267105
+  - 0.00022771670499861004
+  - -0.00018804697905032888
+  - -0.00026757462072704254
+  - -0.00024264059284817186
+  - -8.18663991092648e-05
+  - 7.320761721611118e-05
+  - -0.00014503552704183916
+  - 0.0001743837455215804
+  - -6.4827152027390384e-06
+  validation_residual_pp_deg_mech: 0.18322054031143187
+  validation_residual_max_deg_el: 4.770487660069292
