@@ -1,0 +1,88 @@
+"""
+motor_drive as a CiA 402 device on a CANopen bus (canopen's LocalNode): the object
+dictionary of ``dictionary``, the state machine of ``core.cia402`` behind the controlword
+and statusword, heartbeat, EMCY on a drive fault, and SDO writes checked against each
+object's range (an out-of-range value is refused with the CiA 301 abort code, 0609 0031h
+too high or 0609 0032h too low). Behind it, an axis (``SimulatedAxis``: the simulated
+sensorless drive) that ``step(dt)`` advances by one bus cycle.
+"""
+
+import canopen
+from canopen.sdo import SdoAbortedError
+
+from motor_drive.canbus.dictionary import COUNTS, drive_dictionary
+from motor_drive.core.cia402 import Cia402, State
+
+__all__ = ['DriveDevice', 'EMCY_CODES', 'ABORT_TOO_HIGH', 'ABORT_TOO_LOW']
+
+ABORT_TOO_HIGH, ABORT_TOO_LOW = 0x06090031, 0x06090032
+# EMCY error codes (CiA 402 Table 14 / CiA 301), by the words of the drive's fault, the
+# first that matches ("estimator: position sensor: ..." is a sensor fault)
+EMCY_CODES = (('sensor', 0x7300), ('current', 0x2310), ('start-up', 0x8A00),
+              ('standstill', 0x8A00), ('estimator', 0x8611), ('lock', 0x8611))
+GENERIC_FAULT = 0x1000
+
+
+def emcy_code(reason: str) -> int:
+    """The EMCY code of a fault: following/estimation 8611h, current 2310h, sensor 7300h."""
+    text = reason.lower()
+    return next((code for word, code in EMCY_CODES if word in text), GENERIC_FAULT)
+
+
+class DriveDevice:
+    """The drive at ``node_id`` on ``network`` (a connected canopen.Network)."""
+
+    def __init__(self, network, node_id: int, axis, unit: str = 'rad') -> None:
+        self.axis = axis
+        self.counts = COUNTS[unit]
+        self.node = canopen.LocalNode(node_id, drive_dictionary())
+        network.add_node(self.node)
+        self.sm = Cia402(self.node.sdo[0x605A].raw)
+        self.node.add_read_callback(self._read)
+        self.node.add_write_callback(self._write)
+        self.sm.booted()
+        self.emcy_sent = []
+        # CiA 301 boot-up: the boot-up message, then PRE-OPERATIONAL, heartbeat (0x1017)
+        self.node.nmt.state = 'INITIALISING'
+        self.node.nmt.state = 'PRE-OPERATIONAL'
+
+    def _read(self, index: int, subindex: int, od):
+        axis = self.axis
+        values = {0x6041: lambda: self.sm.statusword, 0x603F: lambda: self.sm.error_code,
+                  0x1001: lambda: 0x01 if self.sm.error_code else 0,
+                  0x6061: lambda: self.node.sdo[0x6060].raw,
+                  0x6064: lambda: round(axis.position * self.counts),
+                  0x606C: lambda: round(axis.velocity * self.counts),
+                  0x6077: lambda: round(axis.torque / (self.node.sdo[0x6076].raw * 1e-6)),
+                  0x2000: lambda: axis.ekf_status, 0x2001: lambda: axis.load}
+        return values[index]() if index in values else None
+
+    def _write(self, index: int, subindex: int, od, data: bytes) -> None:
+        if index == 0x1017:
+            return                       # the NMT slave's own callback handles it
+        value = od.decode_raw(data)
+        if od.max is not None and value > od.max:
+            raise SdoAbortedError(ABORT_TOO_HIGH)
+        if od.min is not None and value < od.min:
+            raise SdoAbortedError(ABORT_TOO_LOW)
+        if index == 0x6040:
+            was = self.sm.state
+            self.sm.controlword(value)
+            if was is State.FAULT and self.sm.state is not State.FAULT:
+                self.axis.clear_fault()      # transition 15: the drive tries again
+        elif index == 0x607A:
+            self.axis.target = value / self.counts
+        elif index == 0x605A:
+            self.sm.quick_stop_option = value
+
+    def step(self, dt: float) -> None:
+        """One bus cycle: run the axis, turn its fault into the fault reaction and an EMCY."""
+        self.axis.advance(dt, self.sm.state is State.OPERATION_ENABLED)
+        if self.axis.fault and self.sm.state not in (State.FAULT,
+                                                     State.FAULT_REACTION_ACTIVE):
+            code = emcy_code(self.axis.fault)
+            self.sm.fault(code, self.axis.fault)
+            self.node.emcy.send(code, 0x01)
+            self.emcy_sent.append(code)
+        if self.sm.state in (State.FAULT_REACTION_ACTIVE, State.QUICK_STOP_ACTIVE):
+            self.sm.stopped()            # the output is cut at once: the braking is done

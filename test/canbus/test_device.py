@@ -1,0 +1,111 @@
+"""
+motor_drive as a CiA 402 device, driven by a CANopen master no one here wrote: canopen's
+BaseNode402 on a python-can virtual bus (one process, ROS_SETUP.md), the simulated drive
+behind the device.
+"""
+
+import itertools
+import logging
+import math
+import os
+import time
+
+import canopen
+from canopen.sdo import SdoAbortedError
+import pytest
+
+from motor_drive.canbus.device import ABORT_TOO_HIGH, DriveDevice
+from motor_drive.canbus.dictionary import COUNTS, drive_dictionary
+from motor_drive.canbus.simulated_axis import SimulatedAxis
+from motor_drive.core.scenario import load_scenario
+from motor_drive.tools.scenarios import resolve_scenario
+
+NODE = 5
+# the statusword and controlword go by SDO here (no PDO mapped yet): canopen warns per read
+logging.getLogger('canopen.profiles.p402').setLevel(logging.ERROR)
+_CHANNELS = itertools.count()
+
+
+def _bus(overrides=None):
+    """A master and the device on a virtual channel of their own; Zhou's stepper behind."""
+    channel = f'motor_drive_test_{os.getpid()}_{next(_CHANNELS)}'
+    cfg = load_scenario(resolve_scenario('z_sinusoid'), overrides or {})
+    dev_net, master_net = canopen.Network(), canopen.Network()
+    dev_net.connect(interface='virtual', channel=channel)
+    master_net.connect(interface='virtual', channel=channel)
+    device = DriveDevice(dev_net, NODE, SimulatedAxis(cfg), unit='rad')
+    master = canopen.BaseNode402(NODE, drive_dictionary())
+    master_net.add_node(master)
+    return device, master, (dev_net, master_net)
+
+
+def _heartbeat_says(master, state: str, timeout: float = 10.0) -> bool:
+    """Wait for a heartbeat with ``state`` (one sent before the command may come first)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if master.nmt.wait_for_heartbeat(timeout=timeout) == state:
+            return True
+    return False
+
+
+@pytest.fixture
+def bus():
+    # no dry friction and no detent: their hunting at rest (+-0.4-0.6 deg under the PID,
+    # Table 5.1's figures) is not this test's
+    device, master, nets = _bus({'load': {'coulomb': 0.0, 'static': 0.0},
+                                 'motor': {'K_C': 0.0}, 'plant': {'ripple_amplitude': 0.0}})
+    yield device, master
+    for net in nets:
+        net.disconnect()
+
+
+def test_canopens_master_enables_the_drive_and_it_moves_to_the_target(bus):
+    device, master = bus
+    master.nmt.state = 'OPERATIONAL'
+    assert _heartbeat_says(master, 'OPERATIONAL')
+    assert master.state == 'SWITCH ON DISABLED'
+    master.state = 'OPERATION ENABLED'          # BaseNode402's own walk: 2, 3, 4
+    assert [t for t, _ in device.sm.log] == [1, 2, 3, 4]
+    target = 0.3                                  # rad
+    master.sdo[0x607A].raw = round(target * COUNTS['rad'])
+    for _ in range(800):                          # 0.8 s of 1 ms bus cycles
+        device.step(1e-3)
+    actual = master.sdo[0x6064].raw / COUNTS['rad']
+    assert actual == pytest.approx(target, abs=math.radians(0.1))
+    assert master.sdo[0x2000].raw == 1                       # EKF tracking
+    master.state = 'SWITCH ON DISABLED'
+    assert not device.sm.output_enabled
+
+
+def test_an_sdo_write_out_of_range_is_aborted_with_its_code(bus):
+    _device, master = bus
+    with pytest.raises(SdoAbortedError) as err:
+        master.sdo[0x605A].raw = 9                # quick stop option codes are 0..8
+    assert err.value.code == ABORT_TOO_HIGH
+    with pytest.raises(SdoAbortedError) as err:
+        master.sdo[0x6041].raw = 0                # the statusword is read-only
+    assert err.value.code == 0x06010002
+
+
+def test_a_drive_fault_sends_emcy_and_latches_until_a_fault_reset():
+    device, master, nets = _bus({'mrps': {'failure': 'nan', 'failure_time': 0.05}})
+    try:
+        master.nmt.state = 'OPERATIONAL'
+        master.state = 'OPERATION ENABLED'
+        for _ in range(80):
+            device.step(1e-3)
+        deadline = time.monotonic() + 10.0
+        while not master.emcy.log and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert [e.code for e in master.emcy.log] == [0x7300]     # the sensor fault
+        assert master.state == 'FAULT' and master.sdo[0x603F].raw == 0x7300
+        master.controlword = 0x0F                       # enable: refused in FAULT
+        assert master.state == 'FAULT' and not device.sm.output_enabled
+        master.controlword = 0x80                       # fault reset
+        assert master.state == 'SWITCH ON DISABLED'
+        master.state = 'OPERATION ENABLED'
+        device.step(1e-3)                               # the sensor is still dead
+        assert master.state == 'FAULT'
+    finally:
+        for net in nets:
+            net.disconnect()
