@@ -35,8 +35,13 @@ class DriveDevice:
     def __init__(self, network, node_id: int, axis, unit: str = 'rad') -> None:
         self.axis = axis
         self.counts = COUNTS[unit]
-        self.node = canopen.LocalNode(node_id, drive_dictionary())
+        self.node = canopen.LocalNode(node_id, drive_dictionary(node_id))
         network.add_node(self.node)
+        for pdo in (self.node.rpdo, self.node.tpdo):
+            pdo.read(from_od=True)
+        self.node.rpdo.subscribe()
+        network.subscribe(self.node.sdo[0x1005].raw, self._on_sync)
+        self.cycles = 0
         self.sm = Cia402(self.node.sdo[0x605A].raw)
         self.node.add_read_callback(self._read)
         self.node.add_write_callback(self._write)
@@ -65,6 +70,10 @@ class DriveDevice:
             raise SdoAbortedError(ABORT_TOO_HIGH)
         if od.min is not None and value < od.min:
             raise SdoAbortedError(ABORT_TOO_LOW)
+        self._apply(index, value)
+
+    def _apply(self, index: int, value: int) -> None:
+        """A written value takes effect (by SDO now, by the synchronous RPDO at SYNC)."""
         if index == 0x6040:
             was = self.sm.state
             self.sm.controlword(value)
@@ -75,8 +84,22 @@ class DriveDevice:
         elif index == 0x605A:
             self.sm.quick_stop_option = value
 
+    def _on_sync(self, _can_id, _data, _timestamp) -> None:
+        """SYNC: apply the RPDOs received, run one cycle (0x1006), send the TPDOs."""
+        for rpdo in self.node.rpdo.values():
+            if rpdo.enabled and rpdo.is_received:
+                for var in rpdo:
+                    self._apply(var.index, var.raw)
+        self.step(self.node.sdo[0x1006].raw * 1e-6)
+        for tpdo in self.node.tpdo.values():
+            if tpdo.enabled:
+                for var in tpdo:
+                    var.raw = self._read(var.index, 0, var.od)
+                tpdo.transmit()
+
     def step(self, dt: float) -> None:
         """One bus cycle: run the axis, turn its fault into the fault reaction and an EMCY."""
+        self.cycles += 1
         self.axis.advance(dt, self.sm.state is State.OPERATION_ENABLED)
         if self.axis.fault and self.sm.state not in (State.FAULT,
                                                      State.FAULT_REACTION_ACTIVE):

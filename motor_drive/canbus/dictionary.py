@@ -26,6 +26,8 @@ U8, U16, U32 = od.UNSIGNED8, od.UNSIGNED16, od.UNSIGNED32
 OBJECTS = (
     (0x1000, 'Device type', U32, 'ro', 0x00020192, None, None),     # CiA 402, servo drive
     (0x1001, 'Error register', U8, 'ro', 0, None, None),
+    (0x1005, 'COB-ID SYNC', U32, 'rw', 0x80, None, None),
+    (0x1006, 'Communication cycle period', U32, 'rw', 1000, 100, 10 ** 6),   # us
     (0x1017, 'Producer heartbeat time', U16, 'rw', 100, None, None),   # ms
     (0x603F, 'Error code', U16, 'ro', 0, None, None),
     (0x6040, 'Controlword', U16, 'rw', 0, None, None),
@@ -45,19 +47,46 @@ OBJECTS = (
 )
 
 
-def drive_dictionary() -> ObjectDictionary:
-    """A fresh object dictionary (one per node: canopen keeps values in it)."""
+# the cyclic data (CiA 402 default mapping for cyclic synchronous position): RPDO1 carries
+# controlword + target position, TPDO1 statusword + position actual, TPDO2 velocity and
+# torque actual; synchronous (transmission type 1: every SYNC)
+RPDOS = (((0x6040, 16), (0x607A, 32)),)
+TPDOS = (((0x6041, 16), (0x6064, 32)), ((0x606C, 32), (0x6077, 16)))
+
+
+def _variable(name: str, index: int, sub: int, kind, access: str, default, lo=None, hi=None):
+    var = od.ODVariable(name, index, sub)
+    var.data_type, var.access_type, var.default = kind, access, default
+    var.min, var.max = lo, hi
+    return var
+
+
+def _record(name: str, index: int, members, access: str = 'rw') -> od.ODRecord:
+    """A record with sub-index 0 (its highest sub-index) and ``members`` (name, kind, value)."""
+    rec = od.ODRecord(name, index)
+    rec.add_member(_variable('Highest sub-index supported', index, 0, U8, 'ro', len(members)))
+    for sub, (member, kind, value) in enumerate(members, 1):
+        rec.add_member(_variable(member, index, sub, kind, access, value))
+    return rec
+
+
+def _pdos(d: ObjectDictionary, node_id: int, maps, com: int, mapping: int, cob: int) -> None:
+    for n, entries in enumerate(maps):
+        d.add_object(_record(f'PDO {n + 1} communication', com + n, (
+            ('COB-ID', U32, cob + 0x100 * n + node_id), ('Transmission type', U8, 1))))
+        d.add_object(_record(f'PDO {n + 1} mapping', mapping + n, [
+            (f'Mapped object {k + 1}', U32, index << 16 | bits)
+            for k, (index, bits) in enumerate(entries)]))
+
+
+def drive_dictionary(node_id: int) -> ObjectDictionary:
+    """A fresh object dictionary for ``node_id`` (canopen keeps values in it)."""
     d = ObjectDictionary()
     for index, name, kind, access, default, lo, hi in OBJECTS:
-        var = od.ODVariable(name, index)
-        var.data_type, var.access_type, var.default = kind, access, default
-        var.min, var.max = lo, hi
-        d.add_object(var)
-    identity = od.ODRecord('Identity object', 0x1018)
-    for sub, name in enumerate(('Vendor-ID', 'Product code', 'Revision number',
-                                'Serial number'), 1):
-        var = od.ODVariable(name, 0x1018, sub)
-        var.data_type, var.access_type, var.default = U32, 'ro', 0
-        identity.add_member(var)
-    d.add_object(identity)
+        d.add_object(_variable(name, index, 0, kind, access, default, lo, hi))
+    d.add_object(_record('Identity object', 0x1018, [
+        (name, U32, 0) for name in ('Vendor-ID', 'Product code', 'Revision number',
+                                    'Serial number')], 'ro'))
+    _pdos(d, node_id, RPDOS, 0x1400, 0x1600, 0x200)
+    _pdos(d, node_id, TPDOS, 0x1800, 0x1A00, 0x180)
     return d

@@ -8,6 +8,7 @@ import itertools
 import logging
 import math
 import os
+import threading
 import time
 
 import canopen
@@ -34,8 +35,13 @@ def _bus(overrides=None):
     dev_net.connect(interface='virtual', channel=channel)
     master_net.connect(interface='virtual', channel=channel)
     device = DriveDevice(dev_net, NODE, SimulatedAxis(cfg), unit='rad')
-    master = canopen.BaseNode402(NODE, drive_dictionary())
+    master = canopen.BaseNode402(NODE, drive_dictionary(NODE))
     master_net.add_node(master)
+    # canopen's own waits (SDO 0.3 s, statusword 0.2-0.8 s) are tighter than this machine
+    # gives with both cores busy: seconds instead
+    master.sdo.RESPONSE_TIMEOUT = 10.0
+    master.TIMEOUT_CHECK_TPDO = master.TIMEOUT_SWITCH_STATE_SINGLE = 10.0
+    master.TIMEOUT_SWITCH_STATE_FINAL = 30.0
     return device, master, (dev_net, master_net)
 
 
@@ -107,5 +113,63 @@ def test_a_drive_fault_sends_emcy_and_latches_until_a_fault_reset():
         device.step(1e-3)                               # the sensor is still dead
         assert master.state == 'FAULT'
     finally:
+        for net in nets:
+            net.disconnect()
+
+
+class Cycle:
+    """The host's bus cycle, lock-step: RPDO1, SYNC, then wait for the drive's TPDO1."""
+
+    def __init__(self, master, network) -> None:
+        self.master, self.network = master, network
+        self.count = 0
+        self.running = True
+        self.answered = threading.Event()       # set by TPDO1's arrival: no lost wake-up
+        master.tpdo[1].add_callback(lambda _map: self.answered.set())
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        while self.running:
+            self.answered.clear()
+            self.master.rpdo[1].transmit()
+            self.network.sync.transmit()
+            self.answered.wait(timeout=5.0)
+            self.count += 1
+
+    def wait(self, cycles: int) -> None:
+        end = self.count + cycles
+        while self.count < end:
+            time.sleep(0.005)
+
+    def stop(self) -> None:
+        self.running = False
+        self.thread.join(10.0)
+
+
+def test_cyclic_synchronous_position_over_pdos_and_sync():
+    """
+    BaseNode402 reads the PDO mapping from the drive (setup_402_state_machine), enables it
+    through RPDO1's controlword, and one target per SYNC moves the axis; TPDO1/2 report it.
+    """
+    device, master, nets = _bus({'load': {'coulomb': 0.0, 'static': 0.0},
+                                 'motor': {'K_C': 0.0}, 'plant': {'ripple_amplitude': 0.0}})
+    cycle = None
+    try:
+        master.nmt.state = 'PRE-OPERATIONAL'
+        master.setup_402_state_machine()                   # the mapping, read by SDO
+        assert 0x6041 in master.tpdo_values and 0x6040 in master.rpdo_pointers
+        master.nmt.state = 'OPERATIONAL'
+        cycle = Cycle(master, nets[1])
+        master.state = 'OPERATION ENABLED'
+        master.rpdo[1]['Target position'].raw = round(0.2 * COUNTS['rad'])
+        cycle.wait(600)                                    # 0.6 s at 1 ms per SYNC
+        actual = master.tpdo[1]['Position actual value'].raw / COUNTS['rad']
+        assert actual == pytest.approx(0.2, abs=math.radians(0.1))
+        assert abs(master.tpdo[2]['Velocity actual value'].raw) < COUNTS['rad'] * 0.05
+        assert device.cycles >= 600
+    finally:
+        if cycle is not None:
+            cycle.stop()
         for net in nets:
             net.disconnect()
