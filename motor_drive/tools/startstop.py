@@ -125,6 +125,10 @@ def trial_launch(domain_id: int, scratch: pathlib.Path, extra=('-p', 'run.durati
     t0 = time.monotonic()
     try:
         why = _until_finished(watcher, procs, timeout)
+        if not why and not watcher.results:
+            # a watcher that matched late learns "finished" from the 1 s status heartbeat;
+            # the latched standstill_result follows once its writer is discovered (seconds)
+            watcher.spin_until(lambda: bool(watcher.results), 60.0)
         from motor_drive_msgs.msg import StandstillResult
         detected = bool(watcher.results) and \
             watcher.results[-1].status == StandstillResult.STATUS_SUCCEEDED
