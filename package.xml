@@ -24,6 +24,7 @@
   <!-- PyPI packages (pinned in requirements.txt): rosdep installs them with pip -->
   <exec_depend>python3-filterpy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-can</exec_depend>
   <exec_depend>python3-canopen-pip</exec_depend>   <!-- canopen, on python-can -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

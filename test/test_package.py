@@ -10,7 +10,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 # import name -> rosdep key (ROS packages are their own key)
 KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
         'matplotlib': 'python3-matplotlib', 'filterpy': 'python3-filterpy',
-        'rosbags': 'python3-rosbags-pip', 'canopen': 'python3-canopen-pip',
+        'rosbags': 'python3-rosbags-pip', 'canopen': 'python3-canopen-pip', 'can': 'python3-can',
         'pytest': 'python3-pytest',
         'mcap': 'python3-mcap-ros2-support-pip', 'mcap_ros2': 'python3-mcap-ros2-support-pip'}
 LOCAL = {'motor_drive', 'conftest', 'graph_helpers'}

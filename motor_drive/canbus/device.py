@@ -3,9 +3,14 @@ motor_drive as a CiA 402 device on a CANopen bus (canopen's LocalNode): the obje
 dictionary of ``dictionary``, the state machine of ``core.cia402`` behind the controlword
 and statusword, heartbeat, EMCY on a drive fault, and SDO writes checked against each
 object's range (an out-of-range value is refused with the CiA 301 abort code, 0609 0031h
-too high or 0609 0032h too low). Behind it, an axis (``SimulatedAxis``: the simulated
-sensorless drive) that ``step(dt)`` advances by one bus cycle.
+too high or 0609 0032h too low), and a watchdog on the host's heartbeat (0x1016): lost
+while the output is enabled, it is a drive fault (8130h). Behind it, an axis
+(``SimulatedAxis``: the simulated sensorless drive) that ``step(dt)`` advances by one bus
+cycle. SDO, SYNC and the watchdog run on different threads: one lock orders them.
 """
+
+import threading
+import time
 
 import canopen
 from canopen.sdo import SdoAbortedError
@@ -21,6 +26,8 @@ ABORT_TOO_HIGH, ABORT_TOO_LOW = 0x06090031, 0x06090032
 EMCY_CODES = (('sensor', 0x7300), ('current', 0x2310), ('start-up', 0x8A00),
               ('standstill', 0x8A00), ('estimator', 0x8611), ('lock', 0x8611))
 GENERIC_FAULT = 0x1000
+HEARTBEAT_LOST = 0x8130         # CiA 301: life guard / heartbeat error
+WATCH_PERIOD = 0.01             # s between the watchdog's looks
 
 
 def emcy_code(reason: str) -> int:
@@ -47,9 +54,39 @@ class DriveDevice:
         self.node.add_write_callback(self._write)
         self.sm.booted()
         self.emcy_sent = []
+        self.lock = threading.RLock()
+        self.network = network
+        self.host_seen = {}          # host node id -> monotonic time of its last heartbeat
+        self._stop = threading.Event()
+        self._watchdog = threading.Thread(target=self._watch, daemon=True)
+        self._watchdog.start()
         # CiA 301 boot-up: the boot-up message, then PRE-OPERATIONAL, heartbeat (0x1017)
         self.node.nmt.state = 'INITIALISING'
         self.node.nmt.state = 'PRE-OPERATIONAL'
+
+    def close(self) -> None:
+        """Stop the watchdog (the network is the caller's)."""
+        self._stop.set()
+        self._watchdog.join(1.0)
+
+    def _on_heartbeat(self, can_id: int, _data, _timestamp) -> None:
+        self.host_seen[can_id - 0x700] = time.monotonic()
+
+    def _watch(self) -> None:
+        """CiA 301 heartbeat consumer: the host silent for longer than 0x1016 -> fault."""
+        while not self._stop.wait(WATCH_PERIOD):
+            entry = self.node.sdo[0x1016][1].raw
+            host, limit = entry >> 16 & 0x7F, (entry & 0xFFFF) / 1e3
+            if not limit or not self.sm.output_enabled:
+                continue
+            seen = self.host_seen.get(host)
+            if seen is None:
+                continue            # CiA 301: the watch starts with the first heartbeat
+            silent = time.monotonic() - seen
+            if silent > limit:
+                with self.lock:
+                    self._drive_fault(HEARTBEAT_LOST, f'heartbeat of the host (node {host}) '
+                                      f'lost: silent {silent:.3f} s > {limit:.3f} s (0x1016)')
 
     def _read(self, index: int, subindex: int, od):
         axis = self.axis
@@ -74,7 +111,13 @@ class DriveDevice:
 
     def _apply(self, index: int, value: int) -> None:
         """A written value takes effect (by SDO now, by the synchronous RPDO at SYNC)."""
-        if index == 0x6040:
+        with self.lock:
+            self._apply_locked(index, value)
+
+    def _apply_locked(self, index: int, value: int) -> None:
+        if index == 0x1016:              # watch this host's heartbeat from now on
+            self.network.subscribe(0x700 + (value >> 16 & 0x7F), self._on_heartbeat)
+        elif index == 0x6040:
             was = self.sm.state
             self.sm.controlword(value)
             if was is State.FAULT and self.sm.state is not State.FAULT:
@@ -99,13 +142,19 @@ class DriveDevice:
 
     def step(self, dt: float) -> None:
         """One bus cycle: run the axis, turn its fault into the fault reaction and an EMCY."""
-        self.cycles += 1
-        self.axis.advance(dt, self.sm.state is State.OPERATION_ENABLED)
-        if self.axis.fault and self.sm.state not in (State.FAULT,
-                                                     State.FAULT_REACTION_ACTIVE):
-            code = emcy_code(self.axis.fault)
-            self.sm.fault(code, self.axis.fault)
-            self.node.emcy.send(code, 0x01)
-            self.emcy_sent.append(code)
-        if self.sm.state in (State.FAULT_REACTION_ACTIVE, State.QUICK_STOP_ACTIVE):
-            self.sm.stopped()            # the output is cut at once: the braking is done
+        with self.lock:
+            self.cycles += 1
+            self.axis.advance(dt, self.sm.state is State.OPERATION_ENABLED)
+            if self.axis.fault:
+                self._drive_fault(emcy_code(self.axis.fault), self.axis.fault)
+            if self.sm.state is State.QUICK_STOP_ACTIVE:
+                self.sm.stopped()        # the output is cut at once: the braking is done
+
+    def _drive_fault(self, code: int, reason: str) -> None:
+        """Fault reaction (13, then 14: the output is cut at once) and EMCY, once."""
+        if self.sm.state in (State.FAULT, State.FAULT_REACTION_ACTIVE):
+            return
+        self.sm.fault(code, reason)
+        self.node.emcy.send(code, 0x01)
+        self.emcy_sent.append(code)
+        self.sm.stopped()

@@ -87,6 +87,8 @@ def drive_dictionary(node_id: int) -> ObjectDictionary:
     d.add_object(_record('Identity object', 0x1018, [
         (name, U32, 0) for name in ('Vendor-ID', 'Product code', 'Revision number',
                                     'Serial number')], 'ro'))
+    # the host's heartbeat this drive watches: (host node id << 16) | time in ms; 0: none
+    d.add_object(_record('Consumer heartbeat time', 0x1016, [('Consumer 1', U32, 0)]))
     _pdos(d, node_id, RPDOS, 0x1400, 0x1600, 0x200)
     _pdos(d, node_id, TPDOS, 0x1800, 0x1A00, 0x180)
     return d

@@ -11,13 +11,16 @@ import os
 import threading
 import time
 
+import can
 import canopen
 from canopen.sdo import SdoAbortedError
 import pytest
 
 from motor_drive.canbus.device import ABORT_TOO_HIGH, DriveDevice
 from motor_drive.canbus.dictionary import COUNTS, drive_dictionary
+from motor_drive.canbus.log import CanLog
 from motor_drive.canbus.simulated_axis import SimulatedAxis
+from motor_drive.core.cia402 import State
 from motor_drive.core.scenario import load_scenario
 from motor_drive.tools.scenarios import resolve_scenario
 
@@ -42,7 +45,7 @@ def _bus(overrides=None):
     master.sdo.RESPONSE_TIMEOUT = 10.0
     master.TIMEOUT_CHECK_TPDO = master.TIMEOUT_SWITCH_STATE_SINGLE = 10.0
     master.TIMEOUT_SWITCH_STATE_FINAL = 30.0
-    return device, master, (dev_net, master_net)
+    return device, master, (dev_net, master_net, channel)
 
 
 def _heartbeat_says(master, state: str, timeout: float = 10.0) -> bool:
@@ -60,13 +63,18 @@ def bus():
     # Table 5.1's figures) is not this test's
     device, master, nets = _bus({'load': {'coulomb': 0.0, 'static': 0.0},
                                  'motor': {'K_C': 0.0}, 'plant': {'ripple_amplitude': 0.0}})
-    yield device, master
-    for net in nets:
+    yield device, master, nets
+    _close(device, nets)
+
+
+def _close(device, nets) -> None:
+    device.close()
+    for net in nets[:2]:
         net.disconnect()
 
 
 def test_canopens_master_enables_the_drive_and_it_moves_to_the_target(bus):
-    device, master = bus
+    device, master, _nets = bus
     master.nmt.state = 'OPERATIONAL'
     assert _heartbeat_says(master, 'OPERATIONAL')
     assert master.state == 'SWITCH ON DISABLED'
@@ -84,7 +92,7 @@ def test_canopens_master_enables_the_drive_and_it_moves_to_the_target(bus):
 
 
 def test_an_sdo_write_out_of_range_is_aborted_with_its_code(bus):
-    _device, master = bus
+    _device, master, _nets = bus
     with pytest.raises(SdoAbortedError) as err:
         master.sdo[0x605A].raw = 9                # quick stop option codes are 0..8
     assert err.value.code == ABORT_TOO_HIGH
@@ -113,8 +121,7 @@ def test_a_drive_fault_sends_emcy_and_latches_until_a_fault_reset():
         device.step(1e-3)                               # the sensor is still dead
         assert master.state == 'FAULT'
     finally:
-        for net in nets:
-            net.disconnect()
+        _close(device, nets)
 
 
 class Cycle:
@@ -147,10 +154,11 @@ class Cycle:
         self.thread.join(10.0)
 
 
-def test_cyclic_synchronous_position_over_pdos_and_sync():
+def test_cyclic_synchronous_position_over_pdos_and_sync(tmp_path):
     """
     BaseNode402 reads the PDO mapping from the drive (setup_402_state_machine), enables it
     through RPDO1's controlword, and one target per SYNC moves the axis; TPDO1/2 report it.
+    The host's traffic goes to a BLF file that python-can's reader reads back frame by frame.
     """
     device, master, nets = _bus({'load': {'coulomb': 0.0, 'static': 0.0},
                                  'motor': {'K_C': 0.0}, 'plant': {'ripple_amplitude': 0.0}})
@@ -160,10 +168,17 @@ def test_cyclic_synchronous_position_over_pdos_and_sync():
         master.setup_402_state_machine()                   # the mapping, read by SDO
         assert 0x6041 in master.tpdo_values and 0x6040 in master.rpdo_pointers
         master.nmt.state = 'OPERATIONAL'
-        cycle = Cycle(master, nets[1])
-        master.state = 'OPERATION ENABLED'
-        master.rpdo[1]['Target position'].raw = round(0.2 * COUNTS['rad'])
-        cycle.wait(600)                                    # 0.6 s at 1 ms per SYNC
+        with CanLog(tmp_path / 'can.blf', interface='virtual', channel=nets[2]):
+            cycle = Cycle(master, nets[1])
+            master.state = 'OPERATION ENABLED'
+            master.rpdo[1]['Target position'].raw = round(0.2 * COUNTS['rad'])
+            cycle.wait(600)                                # 0.6 s at 1 ms per SYNC
+            cycle.stop()
+        frames = list(can.BLFReader(str(tmp_path / 'can.blf')))
+        ids = [f.arbitration_id for f in frames]
+        # every SYNC was answered by TPDO1 and TPDO2, and every RPDO1 logged
+        assert ids.count(0x80) == cycle.count >= 600
+        assert ids.count(0x185) == ids.count(0x285) == ids.count(0x205) == cycle.count
         actual = master.tpdo[1]['Position actual value'].raw / COUNTS['rad']
         assert actual == pytest.approx(0.2, abs=math.radians(0.1))
         assert abs(master.tpdo[2]['Velocity actual value'].raw) < COUNTS['rad'] * 0.05
@@ -171,5 +186,33 @@ def test_cyclic_synchronous_position_over_pdos_and_sync():
     finally:
         if cycle is not None:
             cycle.stop()
-        for net in nets:
-            net.disconnect()
+        _close(device, nets)
+
+
+def _wait_for(predicate, timeout: float = 30.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return predicate()
+
+
+def test_a_silent_host_faults_the_drive_after_its_heartbeat_time(bus):
+    """
+    Issue 11 §3: heartbeat lost -> the drive's safe state. The host (node 1) beats every
+    50 ms; the drive watches it with 200 ms (0x1016); the host falls silent: EMCY 8130h and
+    FAULT, not before the 200 ms.
+    """
+    device, master, nets = bus
+    beat = nets[1].send_periodic(0x701, [0x05], 0.05)
+    master.sdo[0x1016][1].raw = 1 << 16 | 200
+    master.nmt.state = 'OPERATIONAL'
+    master.state = 'OPERATION ENABLED'
+    time.sleep(0.5)                                    # beating: no fault
+    assert device.sm.state is State.OPERATION_ENABLED
+    beat.stop()
+    silent_from = time.monotonic()
+    assert _wait_for(lambda: master.emcy.log)
+    assert time.monotonic() - silent_from >= 0.2
+    assert [e.code for e in master.emcy.log] == [0x8130]
+    assert master.state == 'FAULT' and not device.sm.output_enabled
+    assert 'heartbeat of the host (node 1) lost' in device.sm.reason
