@@ -39,6 +39,7 @@ class SimulatedAxis:
     def advance(self, dt: float, enabled: bool) -> None:
         """Run the samples of dt (s); with ``enabled`` false the output stays off."""
         T_s = self.cfg.inverter.T_s
+        feedback_sensor = self.cfg.controller.feedback == 'sensor'
         self._debt += dt
         while self._debt >= 0.5 * T_s:
             self._debt -= T_s
@@ -52,7 +53,6 @@ class SimulatedAxis:
             on = enabled and cmd.enabled
             self.plant.apply(cmd.u_ab, on)
             self.plant.advance()
-            feedback_sensor = self.cfg.controller.feedback == 'sensor'
             self.position = est.sensor_position if feedback_sensor else est.x[3]
             self.velocity, self.load = est.x[2], est.x[4]
             self.torque = self.cfg.drive_model.force_constant * cmd.i_q if on else 0.0
