@@ -61,6 +61,7 @@ class Diagnostics:
         self._pending = False
         self.suppressed = 0
         self.failed_publishes = 0
+        self.slow_reader_waits = 0
         node.create_timer(period, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def set(self, level: bytes, message: str, **values) -> None:
@@ -129,31 +130,45 @@ class Diagnostics:
         self.pub.publish(arr)
 
 
-def publish_loop(pub, msg, diag: Diagnostics, patience: float = 5.0) -> bool:
+def publish_loop(pub, msg, diag: Diagnostics, patience: float = math.inf,
+                 warn_after: float = 5.0) -> bool:
     """
     Publish a lock-step message; wait while a reader catches up; report, never crash.
 
     Fast DDS refuses a keep-all write when a reader lags so far behind that the writer's
-    history is full (a starved recorder on a loaded machine). Retrying for up to
-    ``patience`` seconds lets it drain, so the loop slows down instead of losing a
-    message (LOCKSTEP). If it still fails the loop heals itself: the inverter re-sends the
-    sample it waits on, and every node answers a re-sent sample from its cache.
+    history is full (a starved recorder on a loaded machine). Lock-step keeps every
+    sample (LOCKSTEP), so the write is retried until the reader has drained: the loop
+    slows down to the reader's pace instead of losing a message. A wait longer than
+    ``warn_after`` seconds is reported (WARN, then the previous status again). A finite
+    ``patience`` (real-time mode, where the plant must not stall) gives up after that
+    many seconds and counts a failed publish; the loop then heals itself: the inverter
+    re-sends the sample it waits on, and every node answers a re-sent sample from its
+    cache. A bag made in real-time mode can then miss a sample of a topic.
     """
-    delay, waited = 0.001, 0.0
+    # waited on the wall clock: a refused write itself blocks (Fast DDS's max_blocking_time)
+    delay, start, before = 0.001, time.monotonic(), None
     while True:
         try:
             pub.publish(msg)
+            if before is not None:        # the reader caught up: the status it had
+                diag.set(*before)
             return True
         except RCLError as exc:
             if 'cannot publish data' not in str(exc):
                 return False          # e.g. the context shut down (Ctrl-C): no waiting
+            waited = time.monotonic() - start
             if waited >= patience:
                 diag.failed_publishes += 1
                 diag.set(WARN, f'publish on {pub.topic_name} refused for {waited:.1f} s '
                          f'({str(exc).splitlines()[0]})', failed_publishes=diag.failed_publishes)
                 return False
+            if before is None and waited >= warn_after:
+                before = (diag.level, diag.message)
+                diag.slow_reader_waits += 1
+                diag.set(WARN, f'publish on {pub.topic_name} waits for a slow reader '
+                         f'(>{warn_after:.0f} s; lock-step drops nothing)',
+                         slow_reader_waits=diag.slow_reader_waits)
         time.sleep(delay)
-        waited += delay
         delay = min(2 * delay, 0.1)
 
 

@@ -110,6 +110,8 @@ class InverterSimNode(Node):
         self._start_requested = False
         self._standstill_ok = False
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
+        # lock-step waits for a slow reader (no sample lost); real time must not stall
+        self.patience = math.inf if self.settings.mode == 'lockstep' else 5.0
         self.owner = self.settings.default_source
         self._lease_until = math.inf
         self.foreign_commands = 0
@@ -187,7 +189,7 @@ class InverterSimNode(Node):
         if waiting and self._last_msgs[0].command_authority != owner:
             # the sample waiting for its command now belongs to the new owner: re-send it
             self._last_msgs[0].command_authority = owner
-            publish_loop(self.pub_meas, self._last_msgs[0], self.diag)
+            publish_loop(self.pub_meas, self._last_msgs[0], self.diag, self.patience)
         level = WARN if 'expired' in why else self.diag.level
         self.diag.set(level, f'command authority: {why}', command_authority=owner)
 
@@ -291,8 +293,8 @@ class InverterSimNode(Node):
         if now - self._resent_at > RESEND_PERIOD and now - self._waiting_since > RESEND_PERIOD:
             self._resent_at = now
             self.resends += 1
-            publish_loop(self.pub_meas, self._last_msgs[0], self.diag)
-            publish_loop(self.pub_truth, self._last_msgs[1], self.diag)
+            publish_loop(self.pub_meas, self._last_msgs[0], self.diag, self.patience)
+            publish_loop(self.pub_truth, self._last_msgs[1], self.diag, self.patience)
         waited = now - self._waiting_since
         if waited <= s.command_timeout or not self.plant.enabled:
             return
@@ -334,8 +336,8 @@ class InverterSimNode(Node):
                 conv.truth_to_msg(self.plant.truth(), meas.t, frame, reuse[1]))
         msgs[0].command_authority = self.owner
         self._last_msgs = msgs                  # cached first: a re-send replays it
-        publish_loop(self.pub_meas, msgs[0], self.diag)          # the loop's message first
-        publish_loop(self.pub_truth, msgs[1], self.diag)
+        publish_loop(self.pub_meas, msgs[0], self.diag, self.patience)   # the loop's first
+        publish_loop(self.pub_truth, msgs[1], self.diag, self.patience)
         if meas.k % self.settings.clock_every == 0:
             clock = ClockMsg()
             clock.clock = conv.stamp(meas.t)

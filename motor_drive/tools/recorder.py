@@ -175,12 +175,14 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
                         else 'with the start-up\'s samples')
                 print(f'\r  sample {k}/{n_samples} ({done}), {rate:6.0f} samples/s',
                       end='', file=sys.stderr, flush=True)
-        # drain what is still queued for the recorder (bounded)
-        t_end = time.monotonic()
-        rate = _rate(state, t_end)
-        target = state['k']
-        while time.monotonic() - t_end < 10.0 and min(last_k.values()) < target:
+        # drain what is still queued for the recorder: a starved recorder can be thousands
+        # of messages behind (keep-all); bounded by progress, as the run is
+        rate = _rate(state, time.monotonic())
+        target, seen, t_moved = state['k'], dict(last_k), time.monotonic()
+        while min(last_k.values()) < target and time.monotonic() - t_moved < stall_timeout:
             executor.spin_once(timeout_sec=0.05)
+            if last_k != seen:
+                seen, t_moved = dict(last_k), time.monotonic()
         for _ in range(5):
             executor.spin_once(timeout_sec=0.02)
     except KeyboardInterrupt:

@@ -189,13 +189,17 @@ def test_command_authority_is_explicit_and_its_lease_expires(domain_id):
                                  i_hat=0.01)
         r = _call(probe, MamMeasure, '/inverter_sim/mam_measure', mam)
         assert not r.success and 'intruder does not hold the command authority' in r.message
-        r = _call(probe, CommandAuthority, name,
-                  CommandAuthority.Request(source='intruder', claim=True, lease=0.5))
+        # a lease longer than any service round trip here (a 0.5 s one ran out between two
+        # calls with both cores busy), then renewed short to watch it expire
+        claim = CommandAuthority.Request(source='intruder', claim=True, lease=600.0)
+        r = _call(probe, CommandAuthority, name, claim)
         assert r.success and r.owner == 'intruder'
         r = _call(probe, CommandAuthority, name,
                   CommandAuthority.Request(source='standstill_detector', claim=True))
         assert not r.success and 'held by intruder' in r.message
         assert _call(probe, MamMeasure, '/inverter_sim/mam_measure', mam).success
+        claim.lease = 0.5
+        assert _call(probe, CommandAuthority, name, claim).success
         # the intruder never releases: its lease runs out, the controller owns it again
         probe.wait_for('the lease to expire', lambda: owners[-1].data == 'position_controller',
                        timeout=60)

@@ -146,3 +146,43 @@ def _diagnostics(bag) -> list:
         conns = [c for c in reader.connections if c.topic == '/diagnostics']
         return [(st.name, st.message) for c, _t, raw in reader.messages(connections=conns)
                 for st in reader.deserialize(raw, c.msgtype).status]
+
+
+def test_a_paused_recorder_loses_no_sample(domain_id, tmp_path):
+    """
+    Before: a recorder starved on a busy machine lost 4 of 11,250 samples of /dq_currents
+    (the writers' keep-all histories filled, and they gave up after 5 s). SIGSTOP the
+    suite's process, the recorder, until the loop's writers report waiting for it (at most
+    15 s, inside DDS's 20 s participant lease), then SIGCONT: the bag holds every sample.
+    """
+    out = tmp_path / 'run'
+    suite = subprocess.Popen(
+        [startstop.executable('motor_drive_suite'), 'l_e2', '--out', str(out), '--domain-id',
+         str(domain_id), '--duration', '1.6', '--no-plot'], env=ros_environment(domain_id),
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    logs = [out / f'{name}.log' for name in ('inverter_sim', 'ekf_estimator',
+                                             'position_controller')]
+
+    def logged(text):
+        return any(log.exists() and text in log.read_text() for log in logs)
+    try:
+        mcap = out / 'bag' / 'bag.mcap'
+        assert _wait(lambda: mcap.exists() and mcap.stat().st_size > 2e5, 120), \
+            'the suite never recorded samples'
+        os.kill(suite.pid, signal.SIGSTOP)
+        waited = _wait(lambda: logged('waits for a slow reader'), 15)
+        os.kill(suite.pid, signal.SIGCONT)
+        assert suite.wait(timeout=600) == 0
+    finally:
+        if suite.poll() is None:
+            os.killpg(suite.pid, signal.SIGKILL)
+    assert waited, 'the writers never waited for the paused recorder'
+    graph = read_trace(out / 'bag')
+    assert graph.n == round(1.6 / 80e-6) and list(graph.ks) == list(range(graph.n))
+
+
+def _wait(done, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while not done() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return done()

@@ -1,6 +1,6 @@
-"""publish_loop: a refused lock-step write waits for the reader, then reports (no crash)."""
+"""publish_loop: a refused lock-step write waits for the reader (reported), never crashes."""
 
-from motor_drive.nodes.common import publish_loop, RCLError, WARN
+from motor_drive.nodes.common import OK, publish_loop, RCLError, WARN
 
 
 class FakePublisher:
@@ -21,10 +21,12 @@ class FakePublisher:
 
 class FakeDiagnostics:
     def __init__(self) -> None:
-        self.failed_publishes = 0
+        self.failed_publishes = self.slow_reader_waits = 0
+        self.level, self.message = OK, 'running'
         self.calls = []
 
     def set(self, level, message, **values) -> None:
+        self.level, self.message = level, message
         self.calls.append((level, message, values))
 
 
@@ -32,6 +34,19 @@ def test_a_refused_write_is_retried_until_the_reader_caught_up():
     pub, diag = FakePublisher(refusals=3), FakeDiagnostics()
     assert publish_loop(pub, 'k=7', diag)
     assert pub.sent == ['k=7'] and diag.failed_publishes == 0 and not diag.calls
+
+
+def test_lock_step_waits_for_a_slow_reader_and_says_so():
+    """
+    A recorder starved on a busy machine lost 4 of 11,250 samples of /dq_currents after a
+    5 s give-up (fresh-clone CI, both cores busy): lock-step now waits as long as it takes.
+    """
+    pub, diag = FakePublisher(refusals=20), FakeDiagnostics()      # ~1.4 s of retries
+    assert publish_loop(pub, 'k=7', diag, warn_after=0.05)
+    assert pub.sent == ['k=7'] and diag.failed_publishes == 0 and diag.slow_reader_waits == 1
+    (level, message, values), restored = diag.calls[0], diag.calls[-1]
+    assert level == WARN and '/measurement waits for a slow reader' in message
+    assert values == {'slow_reader_waits': 1} and restored == (OK, 'running', {})
 
 
 def test_a_write_refused_beyond_patience_is_reported_not_raised():
