@@ -133,7 +133,11 @@ class DriveDevice:
             if rpdo.enabled and rpdo.is_received:
                 for var in rpdo:
                     self._apply(var.index, var.raw)
-        self.step(self.node.sdo[0x1006].raw * 1e-6)
+        try:
+            self.step(self.node.sdo[0x1006].raw * 1e-6)
+        except Exception as exc:        # a drive that breaks faults; the bus still answers
+            with self.lock:
+                self._drive_fault(GENERIC_FAULT, f'drive cycle failed: {exc!r}')
         for tpdo in self.node.tpdo.values():
             if tpdo.enabled:
                 for var in tpdo:

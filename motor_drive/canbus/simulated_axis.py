@@ -53,9 +53,11 @@ class SimulatedAxis:
             on = enabled and cmd.enabled
             self.plant.apply(cmd.u_ab, on)
             self.plant.advance()
-            self.position = est.sensor_position if feedback_sensor else est.x[3]
-            self.velocity, self.load = est.x[2], est.x[4]
+            position = est.sensor_position if feedback_sensor else est.x[3]
+            if not (math.isfinite(position) and math.isfinite(est.x[2])):
+                # the last finite values stay on the bus; the fault says why
+                self.controller.trip('position not finite')
+                continue
+            self.position, self.velocity, self.load = position, est.x[2], est.x[4]
             self.torque = self.cfg.drive_model.force_constant * cmd.i_q if on else 0.0
             self.ekf_status = 1 if est.status == STATUS_TRACKING else 2
-        if not math.isfinite(self.position):
-            self.controller.trip('position not finite')
