@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EstimatorState.msg"
   "msg/PlantTruth.msg"
   "msg/StandstillResult.msg"
+  "msg/DriveState.msg"
   "srv/ResetEstimator.srv"
   "srv/MamMeasure.srv"
   "srv/PulseMeasure.srv"

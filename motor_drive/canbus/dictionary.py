@@ -49,9 +49,11 @@ OBJECTS = (
 
 # the cyclic data (CiA 402 default mapping for cyclic synchronous position): RPDO1 carries
 # controlword + target position, TPDO1 statusword + position actual, TPDO2 velocity and
-# torque actual; synchronous (transmission type 1: every SYNC)
+# torque actual, TPDO3 the manufacturer's EKF status and load estimate; synchronous
+# (transmission type 1: every SYNC)
 RPDOS = (((0x6040, 16), (0x607A, 32)),)
-TPDOS = (((0x6041, 16), (0x6064, 32)), ((0x606C, 32), (0x6077, 16)))
+TPDOS = (((0x6041, 16), (0x6064, 32)), ((0x606C, 32), (0x6077, 16)),
+         ((0x2000, 8), (0x2001, 32)))
 
 
 def _variable(name: str, index: int, sub: int, kind, access: str, default, lo=None, hi=None):

@@ -67,6 +67,8 @@ class Feedback:
     position: int = 0
     velocity: int = 0
     torque: int = 0
+    ekf_status: int = 0           # 0x2000 (motor_drive drives: 1 tracking, 2 lost)
+    load: float = float('nan')    # 0x2001, N m or N (nan: the drive does not map it)
     received: float = None        # monotonic time of the last TPDO1
     cycles: int = 0               # TPDO1s received
 
@@ -103,6 +105,8 @@ class DriveHost:
         self.effort_per_count = node.sdo[0x6076].raw * 1e-3 / 1e3
         node.tpdo[1].add_callback(self._on_tpdo1)
         node.tpdo[2].add_callback(self._on_tpdo2)
+        if 3 in node.tpdo and [v.index for v in node.tpdo[3]] == [0x2000, 0x2001]:
+            node.tpdo[3].add_callback(self._on_tpdo3)      # a motor_drive drive's extras
         node.emcy.add_callback(lambda e: self.emcy.append((e.code, time.time())))
         self.network.subscribe(0x700 + cfg.node_id, self._on_heartbeat)
         self._heartbeat = self.network.send_periodic(0x700 + cfg.host_id, [0x05],
@@ -136,6 +140,9 @@ class DriveHost:
 
     def _on_tpdo2(self, pdo) -> None:
         self.feedback.velocity, self.feedback.torque = pdo[0].raw, pdo[1].raw
+
+    def _on_tpdo3(self, pdo) -> None:
+        self.feedback.ekf_status, self.feedback.load = pdo[0].raw, pdo[1].raw
 
     def _on_heartbeat(self, _can_id, _data, _timestamp) -> None:
         self.drive_seen = time.monotonic()

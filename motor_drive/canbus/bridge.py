@@ -1,0 +1,220 @@
+"""
+One robot joint on a CiA 402 drive, without ROS: the request semantics of ros2_canopen's
+Trigger services (init, enable, disable, halt, recover, position/velocity mode), the joint
+commands through the follower (deadline, rate limit, controlled stop), and one bus cycle
+per ``step()`` returning what the node publishes. The node (nodes/can_bridge.py) runs
+``step`` on its bus thread and wires the rest to topics and services; every method here
+takes the one lock, so both threads may call.
+"""
+
+import dataclasses
+import math
+import threading
+
+from motor_drive.canbus.dictionary import COUNTS
+from motor_drive.canbus.host import DriveHost, HostConfig
+from motor_drive.core.cia402 import State
+from motor_drive.core.config import check_fields, spec
+from motor_drive.core.joint_command import FollowerConfig, JointCommandFollower
+
+__all__ = ['AxisBridge', 'BridgeConfig', 'Snapshot', 'EMCY_NAMES']
+
+# CiA 301 / CiA 402 emergency error codes a drive sends (the first digits name the class)
+EMCY_NAMES = {0x1000: 'generic error', 0x2310: 'continuous over-current',
+              0x7300: 'position sensor', 0x8130: 'heartbeat (life guard) error',
+              0x8611: 'following error / estimator lost', 0x8A00: 'positioning controller'}
+
+
+@dataclasses.dataclass(frozen=True)
+class BridgeConfig:
+    joint: str = dataclasses.field(default='joint1', metadata=spec(
+        doc='joint name in joint_states / joint_commands (the URDF joint)'))
+    unit: str = dataclasses.field(default='rad', metadata=spec(
+        choices=tuple(COUNTS), doc='of the joint position: rad (rotary) or m (linear)'))
+    mode: str = dataclasses.field(default='position', metadata=spec(
+        choices=('position', 'velocity'), doc='the joint_commands field followed'))
+    answer_timeout: float = dataclasses.field(default=10.0, metadata=spec(
+        's', gt=0.0, le=600.0, doc='wall time for the drive to answer a SYNC (TPDO1)'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclasses.dataclass
+class Snapshot:
+    """One cycle as the robot stack sees it (SI units: rad or m, N m or N)."""
+    t: float
+    position: float
+    velocity: float
+    effort: float
+    load: float
+    target: float
+    state: str
+    statusword: int
+    error_code: int
+    following: bool
+    reason: str
+    events: list                    # (level 'info'|'warn'|'error', text) new this cycle
+
+
+def emcy_text(code: int) -> str:
+    name = EMCY_NAMES.get(code) or EMCY_NAMES.get(code & 0xFF00, 'unknown')
+    return f'{code:04X}h {name}'
+
+
+class AxisBridge:
+    """The joint ``cfg.joint`` on the drive behind ``host`` (a DriveHost)."""
+
+    def __init__(self, network, cfg: BridgeConfig, host: HostConfig,
+                 follower: FollowerConfig) -> None:
+        self.cfg = cfg
+        self.mode = cfg.mode
+        self.host = DriveHost(network, host)
+        self.counts = host.counts_per_unit or COUNTS[cfg.unit]
+        self.follower = JointCommandFollower(follower)
+        self.lock = threading.RLock()
+        self.reason = 'configured: disabled'
+        self.error_code = 0
+        self._emcy_seen = 0
+        self._was = None
+        self._stopped = ''
+        self._lost = ''
+        self._events = []
+
+    def configure(self) -> None:
+        with self.lock:
+            self.host.configure()
+
+    def close(self) -> None:
+        with self.lock:
+            self.host.close()
+
+    @property
+    def t(self) -> float:
+        """Bus time (s): cycles sent times the period (the simulated drive's time too)."""
+        return self.host.sent_cycles * self.host.cfg.period
+
+    def _actual(self) -> float:
+        return self.host.feedback.position / self.counts
+
+    # --- the Trigger services -------------------------------------------------------------
+    def enable(self) -> tuple:
+        with self.lock:
+            if self.host.state is State.FAULT:
+                return False, (f'drive {self.host.cfg.node_id} is in FAULT '
+                               f'({emcy_text(self.error_code)}): call ~/recover first')
+            if self._lost:
+                return False, self._lost
+            if self.host.state is State.OPERATION_ENABLED:    # after a halt: go on
+                self.follower.arm(self.t, self._actual())
+                return True, 'enabled: following again'
+            self.host.sm.request(State.OPERATION_ENABLED)
+            return True, 'enabling'
+
+    def disable(self) -> tuple:
+        with self.lock:
+            self.host.sm.request(State.SWITCH_ON_DISABLED)
+            self.follower.halt(self.t, 'disabled')
+            return True, 'disabling: output off'
+
+    def halt(self) -> tuple:
+        with self.lock:
+            if self.host.state is not State.OPERATION_ENABLED:
+                return False, f'not enabled ({self._state_name()})'
+            self.follower.halt(self.t, 'halted: controlled stop, ~/enable to go on')
+            return True, 'halting'
+
+    def recover(self) -> tuple:
+        with self.lock:
+            self.host.sm.recover()
+            self.host.sm.request(State.OPERATION_ENABLED)
+            return True, 'fault reset sent, enabling'
+
+    def init(self) -> tuple:
+        """ros2_canopen's init: bring the drive up, from a fault too."""
+        with self.lock:
+            return self.recover() if self.host.state is State.FAULT else self.enable()
+
+    def set_mode(self, mode: str) -> tuple:
+        with self.lock:
+            if self.mode != mode:
+                self.mode = mode
+                self.follower.halt(self.t, f'{mode} mode: controlled stop, ~/enable to go on')
+            return True, f'{mode} mode'
+
+    # --- joint commands -------------------------------------------------------------------
+    def command(self, position: float = None, velocity: float = None) -> tuple:
+        """A joint command (None: the field is absent); (accepted, why not)."""
+        with self.lock:
+            value = position if self.mode == 'position' else velocity
+            if value is None:
+                return False, f'{self.mode} mode: the command has no {self.mode}'
+            given = [v for v in (position, velocity) if v is not None]
+            if not all(math.isfinite(v) for v in given):
+                return False, f'not finite ({position}, {velocity}): ignored'
+            if self.mode == 'velocity':
+                position = None
+            if not self.follower.command(self.t, position, velocity):
+                return False, f'not following: {self.follower.stop_reason}'
+            return True, ''
+
+    # --- the cycle ------------------------------------------------------------------------
+    def step(self) -> Snapshot:
+        with self.lock:
+            enabled = self.host.state is State.OPERATION_ENABLED
+            target = self.follower.target(self.t)[0] if enabled else self._actual()
+        answered = self.host.cycle(target * self.counts, self.cfg.answer_timeout)
+        with self.lock:
+            self._after_cycle(answered)
+            return self._snapshot(target)
+
+    def _after_cycle(self, answered: bool) -> None:
+        host = self.host
+        lost = host.drive_lost() or ('' if answered else (
+            f'drive {host.cfg.node_id}: no answer to SYNC within {self.cfg.answer_timeout} s'))
+        if lost != self._lost:
+            self._lost = lost
+            if lost:
+                self.reason = lost + ': output off'
+                host.sm.request(State.SWITCH_ON_DISABLED)
+                self._events.append(('error', self.reason))
+        for code, _t in host.emcy[self._emcy_seen:]:
+            self.error_code = code
+            self.reason = f'EMCY {emcy_text(code)} from drive {host.cfg.node_id}'
+            self._events.append(('error', self.reason))
+        self._emcy_seen = len(host.emcy)
+        state = host.state
+        if state is not self._was:
+            self._on_state(state)
+            self._was = state
+        stop = self.follower.stop_reason if state is State.OPERATION_ENABLED else ''
+        if stop and stop != self._stopped:
+            self._events.append(('warn', stop))
+        self._stopped = stop
+
+    def _on_state(self, state) -> None:
+        if state is State.OPERATION_ENABLED:
+            self.follower.arm(self.t, self._actual())     # the target starts where it is
+            self.reason = f'operation enabled: following {self.mode} commands'
+            self._events.append(('info', self.reason))
+        elif self._was is State.OPERATION_ENABLED:
+            self.follower.halt(self.t, f'drive left operation: {self._state_name()}')
+            if state is not State.FAULT:
+                self.reason = f'drive {self._state_name()}'
+        if state is not State.FAULT and self._was is State.FAULT:
+            self.error_code = 0
+
+    def _state_name(self) -> str:
+        return self.host.state.value if self.host.state else 'UNKNOWN'
+
+    def _snapshot(self, target: float) -> Snapshot:
+        fb, host = self.host.feedback, self.host
+        following = host.state is State.OPERATION_ENABLED and not self.follower.stop_reason
+        reason = self.follower.stop_reason if (host.state is State.OPERATION_ENABLED
+                                               and self.follower.stop_reason) else self.reason
+        events, self._events = self._events, []
+        return Snapshot(
+            t=self.t, position=fb.position / self.counts, velocity=fb.velocity / self.counts,
+            effort=fb.torque * host.effort_per_count, load=fb.load, target=target,
+            state=self._state_name(), statusword=fb.statusword, error_code=self.error_code,
+            following=following, reason=reason, events=events)

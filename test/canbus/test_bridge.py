@@ -1,0 +1,120 @@
+"""
+AxisBridge (the can_bridge node's logic without ROS) on a virtual bus with the simulated
+drive: a trapezoid commanded at 100 Hz as a robot stack would, the watchdog's controlled
+stop, the refusals (bad commands, enable in FAULT), recover.
+"""
+
+import itertools
+import math
+import os
+
+import canopen
+import pytest
+
+from motor_drive.canbus.bridge import AxisBridge, BridgeConfig
+from motor_drive.canbus.device import DriveDevice
+from motor_drive.canbus.host import HostConfig
+from motor_drive.canbus.simulated_axis import SimulatedAxis
+from motor_drive.core.joint_command import FollowerConfig
+from motor_drive.core.profiles import make_profile, ReferenceConfig
+from motor_drive.core.scenario import load_scenario
+from motor_drive.tools.scenarios import resolve_scenario
+
+_CHANNELS = itertools.count()
+QUIET = {'load': {'coulomb': 0.0, 'static': 0.0}, 'motor': {'K_C': 0.0},
+         'plant': {'ripple_amplitude': 0.0}}
+
+
+@pytest.fixture
+def rig(request):
+    overrides = getattr(request, 'param', QUIET)
+    channel = f'motor_drive_bridge_{os.getpid()}_{next(_CHANNELS)}'
+    nets = [canopen.Network(), canopen.Network()]
+    for net in nets:
+        net.connect(interface='virtual', channel=channel)
+    cfg = load_scenario(resolve_scenario('z_sinusoid'), overrides)
+    device = DriveDevice(nets[0], 5, SimulatedAxis(cfg), unit='rad')
+    bridge = AxisBridge(nets[1], BridgeConfig(), HostConfig(),
+                        FollowerConfig(deadline=0.05, deceleration=100.0))
+    bridge.configure()
+    yield bridge, device
+    bridge.close()
+    device.close()
+    for net in nets:
+        net.disconnect()
+
+
+def _enable(bridge):
+    assert bridge.enable() == (True, 'enabling')
+    for _ in range(5):
+        snap = bridge.step()
+    assert snap.state == 'OPERATION ENABLED' and snap.following
+    return snap
+
+
+def test_a_trapezoid_commanded_at_100_hz_is_followed(rig):
+    bridge, _device = rig
+    x0 = _enable(bridge).position
+    move = make_profile(ReferenceConfig(kind='trapezoid', positions=(x0, x0 + 1.0),
+                                        v_max=5.0, a_max=50.0, t_start=0.0, period=0.1))
+    t0, errors = bridge.t, []
+    for k in range(600):                             # 0.6 s: the 0.3 s move, then at rest
+        t = bridge.t - t0
+        if k % 10 == 0:
+            assert bridge.command(position=move(t)) == (True, '')
+        snap = bridge.step()
+        errors.append(snap.position - move(snap.t - t0))
+    assert snap.following and snap.reason.startswith('operation enabled')
+    assert snap.position == pytest.approx(x0 + 1.0, abs=math.radians(0.1))
+    # while moving at 5 rad/s the axis lags the reference by a few 1 ms cycles (one for
+    # the bus, the drive's position loop), not by a 10 ms command period
+    assert max(abs(e) for e in errors) < 5.0 * 0.01
+
+
+def test_a_silent_commander_stops_the_axis_under_control(rig):
+    bridge, _device = rig
+    x0 = _enable(bridge).position
+    for k in range(200):                             # 2 rad/s, commanded every cycle
+        bridge.command(position=x0 + 2.0 * k * 1e-3)
+        snap = bridge.step()
+    trace = [bridge.step() for _ in range(300)]      # then silent
+    warned = [text for s in trace for level, text in s.events if level == 'warn']
+    assert len(warned) == 1 and 'no joint_commands for 0.05' in warned[0]
+    stopped = trace[-1]
+    assert not stopped.following and 'controlled stop' in stopped.reason
+    # the target came to rest v^2 / 2a = 0.02 rad past the 0.05 s of coasting at 2 rad/s
+    expected = snap.target + 2.0 * 0.051 + 2.0 ** 2 / (2 * 100.0)
+    assert stopped.target == pytest.approx(expected, abs=2.0 * 2e-3)
+    assert stopped.state == 'OPERATION ENABLED'     # stopped, still enabled
+    assert bridge.command(position=stopped.target) == (True, '')   # a new command resumes
+
+
+def test_bad_commands_are_refused_by_name(rig):
+    bridge, _device = rig
+    _enable(bridge)
+    assert bridge.command(position=float('nan')) == (False, 'not finite (nan, None): ignored')
+    assert bridge.command(velocity=1.0) == (False, 'position mode: the command has no position')
+    assert bridge.set_mode('velocity')[0]
+    ok, why = bridge.command(velocity=1.0)
+    assert not ok and 'velocity mode: controlled stop' in why     # a mode switch halts
+    assert bridge.enable() == (True, 'enabled: following again')
+    assert bridge.command(velocity=1.0) == (True, '')
+
+
+@pytest.mark.parametrize('rig', [{**QUIET, 'mrps': {'failure': 'nan', 'failure_time': 0.02}}],
+                         indirect=True)
+def test_a_drive_fault_is_reported_and_enable_refused_until_recover(rig):
+    bridge, _device = rig
+    _enable(bridge)
+    errors = []
+    for _ in range(200):
+        snap = bridge.step()
+        errors += [text for level, text in snap.events if level == 'error']
+    assert snap.state == 'FAULT' and snap.error_code == 0x7300
+    assert errors == ['EMCY 7300h position sensor from drive 5']
+    ok, why = bridge.enable()
+    assert not ok and 'is in FAULT (7300h position sensor): call ~/recover first' in why
+    assert bridge.recover() == (True, 'fault reset sent, enabling')
+    for _ in range(3):
+        snap = bridge.step()
+    assert snap.state == 'FAULT'                     # the sensor is still dead: again
