@@ -46,6 +46,8 @@ setup(
             'motor_drive_startstop = motor_drive.tools.startstop:main',
             'motor_drive_lrhc = motor_drive.tools.lrhc:main',
             'motor_drive_zhou = motor_drive.tools.zhou:main',
+            'can_bridge = motor_drive.nodes.can_bridge:main',
+            'motor_drive_can_device = motor_drive.tools.can_device:main',
         ],
     },
 )

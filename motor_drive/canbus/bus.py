@@ -50,12 +50,19 @@ class _LockedWriter(can.Listener):
         self.lock = threading.Lock()
 
     def on_message_received(self, msg: can.Message) -> None:
-        with self.lock:
-            self.writer.on_message_received(msg)
+        self.write(msg)
 
     def stop(self) -> None:
+        """Complete the file (once: the notifier stops its listeners too)."""
         with self.lock:
-            self.writer.stop()
+            if self.writer is not None:
+                self.writer.stop()
+                self.writer = None
+
+    def write(self, msg: can.Message) -> None:
+        with self.lock:
+            if self.writer is not None:
+                self.writer.on_message_received(msg)
 
 
 def open_network(cfg: BusConfig):
@@ -71,14 +78,14 @@ def open_network(cfg: BusConfig):
 
         def logged_send(msg, timeout=None):
             send(msg, timeout)
-            writer.on_message_received(can.Message(
+            writer.write(can.Message(
                 timestamp=time.time(), arbitration_id=msg.arbitration_id,
                 is_extended_id=msg.is_extended_id, data=msg.data, is_rx=False,
                 channel=msg.channel))
         network.bus.send = logged_send
 
     def close() -> None:
-        network.disconnect()
+        network.disconnect()           # stops the notifier, and with it the log
         if writer is not None:
             writer.stop()
     return network, close
