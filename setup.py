@@ -48,6 +48,7 @@ setup(
             'motor_drive_zhou = motor_drive.tools.zhou:main',
             'can_bridge = motor_drive.nodes.can_bridge:main',
             'motor_drive_can_device = motor_drive.tools.can_device:main',
+            'motor_drive_can_demo = motor_drive.tools.can_demo:main',
         ],
     },
 )

@@ -10,7 +10,7 @@ import subprocess
 import sys
 import time
 
-__all__ = ['ros_environment', 'start_node', 'stop']
+__all__ = ['ros_environment', 'start_process', 'start_node', 'stop']
 
 _PR_SET_PDEATHSIG = 1
 
@@ -32,15 +32,19 @@ def _die_with_parent() -> None:
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def start_process(argv, env: dict = None, **popen) -> subprocess.Popen:
+    """
+    Start ``argv`` in its own session (so a signal to the parent's group does not reach it
+    twice) that ends when its parent ends, so a launcher or a test that is killed leaves
+    no process running.
+    """
+    return subprocess.Popen(list(argv), env=env, start_new_session=True,
+                            preexec_fn=_die_with_parent, **popen)
+
+
 def start_node(module: str, ros_args, env: dict, **popen) -> subprocess.Popen:
-    """
-    Start ``python -m module --ros-args ...`` in its own session (so a signal to the
-    parent's group does not reach it twice) that ends when its parent ends, so a
-    launcher or a test that is killed leaves no node running.
-    """
-    return subprocess.Popen([sys.executable, '-m', module, '--ros-args', *ros_args],
-                            env=env, start_new_session=True, preexec_fn=_die_with_parent,
-                            **popen)
+    """Start node ``python -m module --ros-args ...`` as ``start_process`` does."""
+    return start_process([sys.executable, '-m', module, '--ros-args', *ros_args], env, **popen)
 
 
 def stop(procs, grace: float = 3.0) -> None:

@@ -1,0 +1,191 @@
+"""
+motor_drive_can_demo: a move commanded the way a robot stack commands a joint, through the
+CANopen bridge to the simulated sensorless drive and back, every piece its own process:
+
+    robot stack (this process: lifecycle transitions, joint_commands at 100 Hz, the bag)
+      -> can_bridge (ROS 2 lifecycle node) -> slcan over a socat pty pair (CAN, BLF log)
+      -> motor_drive_can_device (CiA 402 device, the simulated drive of the scenario)
+
+The same trapezoid is also run on the simulated drive directly (in-process, one target per
+1 ms cycle, no bus), and the two are compared: tracking error and lag, the bus period and
+the SYNC -> TPDO1 round trip. Writes the bag, can.blf, summary.json and can_demo.png.
+
+    motor_drive_can_demo [--out runs/can_demo] [--scenario z_sinusoid]
+"""
+
+import argparse
+import json
+import pathlib
+import shutil
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from motor_drive.canbus.simulated_axis import SimulatedAxis
+from motor_drive.core.config import config_dir
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.profiles import make_profile, ReferenceConfig
+from motor_drive.core.scenario import load_scenario
+from motor_drive.tools.can_figures import bus_figures, tracking_figures
+from motor_drive.tools.processes import ros_environment, start_node, start_process, stop
+from motor_drive.tools.robot_stack import RobotStack
+from motor_drive.tools.scenarios import resolve_scenario
+
+__all__ = ['main', 'run_demo', 'direct_move']
+
+PERIOD = 1e-3          # s, the bus cycle of config/nodes/can_bridge.yaml
+
+
+def move_profile(x0: float, distance: float, v_max: float, a_max: float):
+    """The trapezoid of the demo, from rest at x0, starting at t = 0."""
+    return make_profile(ReferenceConfig(kind='trapezoid', positions=(x0, x0 + distance),
+                                        v_max=v_max, a_max=a_max, t_start=0.0, period=0.1))
+
+
+def direct_move(scenario: str, move, duration: float) -> dict:
+    """The move on the simulated drive without bus or ROS: target = r(t) every 1 ms."""
+    axis = SimulatedAxis(load_scenario(resolve_scenario(scenario), {}))
+    x0 = axis.position
+    n = round(duration / PERIOD)
+    t = np.arange(1, n + 1) * PERIOD
+    pos = np.empty(n)
+    for k in range(n):
+        axis.target = x0 + move(k * PERIOD)
+        axis.advance(PERIOD, True)
+        pos[k] = axis.position
+    return {'t': t, 'position': pos - x0}
+
+
+def _wait_path(path: pathlib.Path, proc, what: str, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not path.exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            raise ConfigError(f'{what} did not come up ({path} missing)')
+        time.sleep(0.02)
+
+
+def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float = 1.0,
+             v_max: float = 5.0, a_max: float = 50.0, settle: float = 0.3,
+             progress: bool = True) -> dict:
+    if shutil.which('socat') is None:
+        raise ConfigError('socat not found: it carries the CAN bus between the processes '
+                          '(apt-get install socat; scripts/setup.sh does it as root)')
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(out / 'bag', ignore_errors=True)       # a new run, a new bag
+    env = ros_environment(domain_id)
+    move = move_profile(0.0, distance, v_max, a_max)
+    duration = move_duration(distance, v_max, a_max) + settle
+    procs = []
+    with tempfile.TemporaryDirectory(prefix='motor_drive_can_') as ptys:
+        ptys = pathlib.Path(ptys)
+        try:
+            procs.append(start_process(['socat', f'pty,raw,echo=0,link={ptys}/drive',
+                                        f'pty,raw,echo=0,link={ptys}/host']))
+            _wait_path(ptys / 'host', procs[0], 'socat')
+            _wait_path(ptys / 'drive', procs[0], 'socat')
+            with open(out / 'can_device.log', 'w') as dev_log, \
+                    open(out / 'can_bridge.log', 'w') as bridge_log:
+                procs.append(start_process(
+                    [sys.executable, '-m', 'motor_drive.tools.can_device', scenario,
+                     '--interface', 'slcan', '--channel', str(ptys / 'drive')],
+                    env, stdout=dev_log, stderr=dev_log))
+                procs.append(start_node('motor_drive.nodes.can_bridge', [
+                    '--params-file', str(config_dir() / 'nodes' / 'can_bridge.yaml'),
+                    '-p', f'bus.channel:={ptys / "host"}', '-p', f'bus.log:={out / "can.blf"}',
+                    '-p', 'node.publish_clock:=true'], env, stdout=bridge_log,
+                    stderr=bridge_log))
+                with RobotStack(domain_id, out / 'bag', procs) as robot:
+                    robot.transition('configure')
+                    robot.transition('activate')
+                    x0 = robot.wait_joint_state().position[0]
+                    run = robot.command_move(lambda t: x0 + move(t), duration, progress)
+                    robot.transition('deactivate')
+                    robot.transition('cleanup')
+        finally:
+            stop(procs[::-1])
+    direct = direct_move(scenario, move, duration)
+    summary = {
+        'scenario': scenario, 'move': {'distance': distance, 'v_max': v_max,
+                                       'a_max': a_max, 'duration_s': duration},
+        'bus': bus_figures(out / 'can.blf', node_id=5),
+        'through_the_bridge': tracking_figures(run['t'], run['position'] - x0, move,
+                                               move_duration(distance, v_max, a_max), PERIOD),
+        'direct': tracking_figures(direct['t'], direct['position'], move,
+                                   move_duration(distance, v_max, a_max), PERIOD),
+        'commands_sent': run['commands'], 'wall_s': run['wall_s'],
+        'bag': str(out / 'bag'), 'can_log': str(out / 'can.blf'),
+    }
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2))
+    _plot(out / 'can_demo.png', run, x0, direct, move)
+    return summary
+
+
+def move_duration(distance: float, v_max: float, a_max: float) -> float:
+    t_acc = min(v_max / a_max, (abs(distance) / a_max) ** 0.5)
+    v_peak = a_max * t_acc
+    return 2 * t_acc + max(abs(distance) - v_peak * t_acc, 0.0) / v_peak
+
+
+def _plot(path, run, x0, direct, move) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ref = np.array([move(t) for t in direct['t']])
+    ax[0].plot(direct['t'], ref, 'k--', label='reference (trapezoid)')
+    ax[0].plot(run['t'], run['position'] - x0, label='through joint_commands -> CAN')
+    ax[0].plot(direct['t'], direct['position'], ':', label='direct (no bus)')
+    ax[0].set_ylabel('position [rad]')
+    ax[0].legend()
+    ax[1].plot(run['t'], np.degrees(run['position'] - x0 - [move(t) for t in run['t']]),
+               label='through the bridge')
+    ax[1].plot(direct['t'], np.degrees(direct['position'] - ref), ':', label='direct')
+    ax[1].set_ylabel('tracking error [deg]')
+    ax[1].set_xlabel('bus time [s]')
+    ax[1].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def format_summary(s: dict) -> str:
+    b, via, direct = s['bus'], s['through_the_bridge'], s['direct']
+    rows = [f'motor_drive_can_demo: {s["scenario"]}, trapezoid {s["move"]["distance"]} rad at '
+            f'{s["move"]["v_max"]} rad/s, {s["move"]["a_max"]} rad/s^2 '
+            f'({s["commands_sent"]} joint_commands, {s["wall_s"]:.1f} s wall)',
+            f'  bus: {b["cycles"]} SYNC of {PERIOD * 1e3:.0f} ms bus time; wall period p50 '
+            f'{b["period_ms_p50"]:.2f} ms, p99 {b["period_ms_p99"]:.2f} ms '
+            f'({b["real_time_ratio"]:.2f} x real time, lock-step); SYNC -> TPDO1 p50 '
+            f'{b["round_trip_ms_p50"]:.2f} ms, p99 {b["round_trip_ms_p99"]:.2f} ms; '
+            f'every SYNC answered: {b["all_answered"]}',
+            '  tracking error [deg]      rms (move)  max (move)  final   lag [cycles]']
+    for name, f in (('through the bridge', via), ('direct (no bus)', direct)):
+        rows.append(f'  {name:<24}  {f["rms_deg"]:10.3f}  {f["max_deg"]:10.3f}  '
+                    f'{f["final_deg"]:6.3f}  {f["lag_cycles"]:4d}')
+    return '\n'.join(rows)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='motor_drive_can_demo', description=__doc__.split(
+        '\n\n')[0])
+    ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/can_demo'))
+    ap.add_argument('--scenario', default='z_sinusoid', help='the drive behind the device')
+    ap.add_argument('--domain-id', type=int, default=None)
+    args = ap.parse_args(argv)
+    domain = args.domain_id if args.domain_id is not None else int(
+        ros_environment()['ROS_DOMAIN_ID'])
+    try:
+        summary = run_demo(args.out, args.scenario, domain)
+    except ConfigError as exc:
+        print(f'motor_drive_can_demo: {exc}', file=sys.stderr)
+        return 2
+    print(format_summary(summary))
+    print(f'  bag {summary["bag"]}, CAN log {summary["can_log"]}, plot '
+          f'{args.out / "can_demo.png"}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
