@@ -75,7 +75,7 @@ class AxisBridge:
         self.lock = threading.RLock()
         self.reason = 'configured: disabled'
         self.error_code = 0
-        self._emcy_seen = 0
+        self._emcy_seen = self._malformed_seen = 0
         self._was = None
         self._stopped = ''
         self._lost = ''
@@ -183,6 +183,9 @@ class AxisBridge:
             self.reason = f'EMCY {emcy_text(code)} from drive {host.cfg.node_id}'
             self._events.append(('error', self.reason))
         self._emcy_seen = len(host.emcy)
+        for text in host.malformed[self._malformed_seen:]:
+            self._events.append(('warn', f'drive {host.cfg.node_id}: {text}'))
+        self._malformed_seen = len(host.malformed)
         state = host.state
         if state is not self._was:
             self._on_state(state)

@@ -84,6 +84,7 @@ class DriveHost:
         self.sm = Cia402Host()
         self.feedback = Feedback()
         self.emcy = []                # (code, wall time) of every EMCY received
+        self.malformed = []           # what was wrong with each malformed frame
         self.drive_seen = None        # monotonic time of the drive's last heartbeat
         self.effort_per_count = 1e-3  # N m (or N) per count of 0x6077
         self._answered = threading.Event()
@@ -132,16 +133,31 @@ class DriveHost:
             self._heartbeat = None
 
     # --- the cycle ----------------------------------------------------------------------
+    def _well_formed(self, pdo, name: str) -> bool:
+        """A TPDO whose length fits its mapping (else kept in ``malformed``, not read)."""
+        expected = sum(var.length for var in pdo) // 8
+        if len(pdo.data) == expected:
+            return True
+        self.malformed.append(f'{name} ({pdo.cob_id:03X}h) with {len(pdo.data)} bytes, '
+                              f'its mapping has {expected}: ignored')
+        return False
+
     def _on_tpdo1(self, pdo) -> None:
+        if not self._well_formed(pdo, 'TPDO1'):
+            return
         fb = self.feedback
         fb.statusword, fb.position = pdo[0].raw, pdo[1].raw
         fb.received, fb.cycles = time.monotonic(), fb.cycles + 1
         self._answered.set()
 
     def _on_tpdo2(self, pdo) -> None:
+        if not self._well_formed(pdo, 'TPDO2'):
+            return
         self.feedback.velocity, self.feedback.torque = pdo[0].raw, pdo[1].raw
 
     def _on_tpdo3(self, pdo) -> None:
+        if not self._well_formed(pdo, 'TPDO3'):
+            return
         self.feedback.ekf_status, self.feedback.load = pdo[0].raw, pdo[1].raw
 
     def _on_heartbeat(self, _can_id, _data, _timestamp) -> None:

@@ -4,6 +4,7 @@ drive: a trapezoid commanded at 100 Hz as a robot stack would, the watchdog's co
 stop, the refusals (bad commands, enable in FAULT), recover.
 """
 
+import dataclasses
 import itertools
 import math
 import os
@@ -118,3 +119,28 @@ def test_a_drive_fault_is_reported_and_enable_refused_until_recover(rig):
     for _ in range(3):
         snap = bridge.step()
     assert snap.state == 'FAULT'                     # the sensor is still dead: again
+
+
+def test_a_malformed_frame_is_named_and_ignored(rig):
+    """A TPDO1 of 3 bytes (its mapping has 6) from a third node: warned, no crash."""
+    bridge, device = rig
+    _enable(bridge)
+    device.network.send_message(0x185, b'\x37\x02\x00')
+    warned = []
+    for _ in range(20):
+        snap = bridge.step()
+        warned += [text for level, text in snap.events if level == 'warn']
+    assert warned == ['drive 5: TPDO1 (185h) with 3 bytes, its mapping has 6: ignored']
+    assert snap.state == 'OPERATION ENABLED' and snap.following     # the next ones are read
+
+
+def test_a_silent_bus_is_named_and_the_output_goes_off(rig):
+    bridge, device = rig
+    _enable(bridge)
+    device.network.unsubscribe(device.node.sdo[0x1005].raw)       # the drive stops answering
+    bridge.cfg = dataclasses.replace(bridge.cfg, answer_timeout=0.2)
+    snap = bridge.step()
+    assert snap.events == [('error', 'drive 5: no answer to SYNC within 0.2 s: output off')]
+    assert bridge.host.sm.goal.value == 'SWITCH ON DISABLED'
+    ok, why = bridge.enable()
+    assert not ok and 'no answer to SYNC' in why
