@@ -77,9 +77,12 @@ def open_network(cfg: BusConfig):
         send = network.bus.send
 
         def logged_send(msg, timeout=None):
+            # stamped as it leaves: a send can return late (the GIL, a full pty buffer),
+            # after the answer to it arrived
+            stamp = time.time()
             send(msg, timeout)
             writer.write(can.Message(
-                timestamp=time.time(), arbitration_id=msg.arbitration_id,
+                timestamp=stamp, arbitration_id=msg.arbitration_id,
                 is_extended_id=msg.is_extended_id, data=msg.data, is_rx=False,
                 channel=msg.channel))
         network.bus.send = logged_send

@@ -14,6 +14,7 @@ the SYNC -> TPDO1 round trip. Writes the bag, can.blf, summary.json and can_demo
 """
 
 import argparse
+import contextlib
 import json
 import pathlib
 import shutil
@@ -66,54 +67,66 @@ def _wait_path(path: pathlib.Path, proc, what: str, timeout: float = 30.0) -> No
         time.sleep(0.02)
 
 
-def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float = 1.0,
-             v_max: float = 5.0, a_max: float = 50.0, settle: float = 0.3,
-             progress: bool = True) -> dict:
+@contextlib.contextmanager
+def can_chain(out: pathlib.Path, scenario: str, domain_id: int, bridge_args=(),
+              device_args=()):
+    """
+    socat (the pty pair: the bus), motor_drive_can_device on one end, can_bridge (the
+    shipped params file, /clock on, the BLF log in ``out``) on the other; yields the
+    processes [socat, device, bridge] and stops them all in every case.
+    """
     if shutil.which('socat') is None:
         raise ConfigError('socat not found: it carries the CAN bus between the processes '
                           '(apt-get install socat; scripts/setup.sh does it as root)')
     out.mkdir(parents=True, exist_ok=True)
-    shutil.rmtree(out / 'bag', ignore_errors=True)       # a new run, a new bag
     env = ros_environment(domain_id)
-    move = move_profile(0.0, distance, v_max, a_max)
-    duration = move_duration(distance, v_max, a_max) + settle
     procs = []
-    with tempfile.TemporaryDirectory(prefix='motor_drive_can_') as ptys:
+    with tempfile.TemporaryDirectory(prefix='motor_drive_can_') as ptys, \
+            open(out / 'can_device.log', 'w') as dev_log, \
+            open(out / 'can_bridge.log', 'w') as bridge_log:
         ptys = pathlib.Path(ptys)
         try:
             procs.append(start_process(['socat', f'pty,raw,echo=0,link={ptys}/drive',
                                         f'pty,raw,echo=0,link={ptys}/host']))
             _wait_path(ptys / 'host', procs[0], 'socat')
             _wait_path(ptys / 'drive', procs[0], 'socat')
-            with open(out / 'can_device.log', 'w') as dev_log, \
-                    open(out / 'can_bridge.log', 'w') as bridge_log:
-                procs.append(start_process(
-                    [sys.executable, '-m', 'motor_drive.tools.can_device', scenario,
-                     '--interface', 'slcan', '--channel', str(ptys / 'drive')],
-                    env, stdout=dev_log, stderr=dev_log))
-                procs.append(start_node('motor_drive.nodes.can_bridge', [
-                    '--params-file', str(config_dir() / 'nodes' / 'can_bridge.yaml'),
-                    '-p', f'bus.channel:={ptys / "host"}', '-p', f'bus.log:={out / "can.blf"}',
-                    '-p', 'node.publish_clock:=true'], env, stdout=bridge_log,
-                    stderr=bridge_log))
-                with RobotStack(domain_id, out / 'bag', procs) as robot:
-                    robot.transition('configure')
-                    robot.transition('activate')
-                    x0 = robot.wait_joint_state().position[0]
-                    run = robot.command_move(lambda t: x0 + move(t), duration, progress)
-                    robot.transition('deactivate')
-                    robot.transition('cleanup')
+            procs.append(start_process(
+                [sys.executable, '-m', 'motor_drive.tools.can_device', scenario,
+                 '--interface', 'slcan', '--channel', str(ptys / 'drive'), *device_args],
+                env, stdout=dev_log, stderr=dev_log))
+            procs.append(start_node('motor_drive.nodes.can_bridge', [
+                '--params-file', str(config_dir() / 'nodes' / 'can_bridge.yaml'),
+                '-p', f'bus.channel:={ptys / "host"}', '-p', f'bus.log:={out / "can.blf"}',
+                '-p', 'node.publish_clock:=true', *bridge_args], env, stdout=bridge_log,
+                stderr=bridge_log))
+            yield procs
         finally:
             stop(procs[::-1])
+
+
+def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float = 1.0,
+             v_max: float = 5.0, a_max: float = 50.0, settle: float = 0.3,
+             progress: bool = True) -> dict:
+    shutil.rmtree(out / 'bag', ignore_errors=True)       # a new run, a new bag
+    move = move_profile(0.0, distance, v_max, a_max)
+    t_move = move_duration(distance, v_max, a_max)
+    duration = t_move + settle
+    with can_chain(out, scenario, domain_id) as procs, \
+            RobotStack(domain_id, out / 'bag', procs) as robot:
+        robot.transition('configure')
+        robot.transition('activate')
+        x0 = robot.wait_joint_state().position[0]
+        run = robot.command_move(lambda t: x0 + move(t), duration, progress)
+        robot.transition('deactivate')
+        robot.transition('cleanup')
     direct = direct_move(scenario, move, duration)
     summary = {
         'scenario': scenario, 'move': {'distance': distance, 'v_max': v_max,
                                        'a_max': a_max, 'duration_s': duration},
         'bus': bus_figures(out / 'can.blf', node_id=5),
-        'through_the_bridge': tracking_figures(run['t'], run['position'] - x0, move,
-                                               move_duration(distance, v_max, a_max), PERIOD),
-        'direct': tracking_figures(direct['t'], direct['position'], move,
-                                   move_duration(distance, v_max, a_max), PERIOD),
+        'through_the_bridge': tracking_figures(run['t'], run['position'] - x0, move, t_move,
+                                               PERIOD),
+        'direct': tracking_figures(direct['t'], direct['position'], move, t_move, PERIOD),
         'commands_sent': run['commands'], 'wall_s': run['wall_s'],
         'bag': str(out / 'bag'), 'can_log': str(out / 'can.blf'),
     }

@@ -1,0 +1,130 @@
+"""
+The robot-stack side of issue 11 as processes: can_bridge (a lifecycle node started with
+the shipped params file) talks slcan over a socat pty pair to motor_drive_can_device (the
+simulated drive as a CiA 402 device); the test plays the robot stack (lifecycle
+transitions, joint_commands, Trigger services).
+"""
+
+import math
+import os
+import signal
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from motor_drive.tools.can_demo import can_chain, run_demo
+from motor_drive.tools.robot_stack import RobotStack
+
+pytestmark = pytest.mark.graph
+
+
+def _trigger(robot, name: str):
+    client = robot.node.create_client(Trigger, f'/can_bridge/{name}')
+    robot.spin_until(client.service_is_ready, f'~/{name}')
+    future = client.call_async(Trigger.Request())
+    robot.spin_until(future.done, f'the answer of ~/{name}')
+    return future.result()
+
+
+def _state(robot):
+    return robot.latest.get('/can_bridge/drive_state')
+
+
+def _wait_state(robot, predicate, what: str):
+    robot.spin_until(lambda: _state(robot) is not None and predicate(_state(robot)), what)
+    return _state(robot)
+
+
+def _diagnostics(robot, level) -> str:
+    d = robot.latest.get('/diagnostics')
+    return ' '.join(s.message for s in d.status if s.level == level) if d else ''
+
+
+def test_a_trapezoid_on_joint_commands_reaches_the_drive_and_tracks_as_direct(tmp_path,
+                                                                               domain_id):
+    """The README's command: joint_commands -> bridge -> CAN -> device -> simulated drive."""
+    s = run_demo(tmp_path, 'z_sinusoid', domain_id, progress=False)
+    bus, via, direct = s['bus'], s['through_the_bridge'], s['direct']
+    assert bus['all_answered'] and bus['cycles'] >= 600
+    # at rest at the end, within the drive's own hunting (Zhou Table 5.1: tenths of a deg)
+    assert via['final_deg'] < 0.1 and direct['final_deg'] < 0.1
+    # the bus and the ROS hop delay the move by a few 1 ms cycles, they cannot advance it
+    assert direct['lag_cycles'] <= via['lag_cycles'] <= direct['lag_cycles'] + 5
+    # and a delay of d cycles at 5 rad/s adds at most 5 * d * 1 ms to the error
+    extra = math.degrees(5.0 * (via['lag_cycles'] - direct['lag_cycles'] + 1) * 1e-3)
+    assert via['max_deg'] <= direct['max_deg'] + extra
+    assert (tmp_path / 'bag' / 'metadata.yaml').exists() and (tmp_path / 'can.blf').exists()
+
+
+def test_the_lifecycle_gates_the_output_and_bad_commands_are_refused(tmp_path, domain_id):
+    with can_chain(tmp_path, 'z_sinusoid', domain_id) as procs, \
+            RobotStack(domain_id, None, procs) as robot:
+        r = _trigger(robot, 'enable')
+        assert not r.success and 'not configured' in r.message
+        robot.transition('configure')              # the bus is up, the output off
+        s = _wait_state(robot, lambda s: s.state == 'SWITCH ON DISABLED', 'configured')
+        assert not s.following
+        robot.wait_joint_state()                   # states readable while inactive
+        r = _trigger(robot, 'enable')
+        assert not r.success and 'inactive' in r.message
+        robot.transition('activate')
+        s = _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled')
+        assert s.following and s.mode == 'position'
+        # a second commander: another joint (ignored), then NaN for ours (refused, named)
+        other = robot.node.create_publisher(JointState, '/joint_commands', 1)
+        robot.spin_until(lambda: robot.node.count_publishers('/joint_commands') >= 2,
+                         'the second commander')
+        other.publish(JointState(name=['elbow'], position=[3.0]))
+        other.publish(JointState(name=['joint1'], position=[float('nan')]))
+        robot.spin_until(lambda: 'not finite' in _diagnostics(robot, DiagnosticStatus.WARN),
+                         'the refusal of the NaN command')
+        assert 'joint_commands for joint1: not finite (nan, None)' in \
+            _diagnostics(robot, DiagnosticStatus.WARN)
+        assert _state(robot).state == 'OPERATION ENABLED'
+        assert _trigger(robot, 'halt').success
+        s = _wait_state(robot, lambda s: not s.following, 'halted')
+        assert 'halted' in s.reason and s.state == 'OPERATION ENABLED'
+        robot.transition('deactivate')
+        s = _wait_state(robot, lambda s: s.state == 'SWITCH ON DISABLED', 'disabled')
+        robot.transition('cleanup')
+
+
+def test_a_paused_host_faults_the_drive_and_recover_brings_it_back(tmp_path, domain_id):
+    """
+    SIGSTOP the bridge for 3 s: its heartbeat stops, the drive (watching it with 1 s,
+    0x1016) faults with EMCY 8130h; on SIGCONT the bridge reports the fault and refuses
+    ~/enable until ~/recover.
+    """
+    with can_chain(tmp_path, 'z_sinusoid', domain_id) as procs, \
+            RobotStack(domain_id, None, procs) as robot:
+        robot.transition('configure')
+        robot.transition('activate')
+        _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled')
+        bridge = procs[2]
+        os.kill(bridge.pid, signal.SIGSTOP)
+        time.sleep(3.0)
+        os.kill(bridge.pid, signal.SIGCONT)
+        s = _wait_state(robot, lambda s: s.state == 'FAULT', 'the drive fault')
+        assert s.error_code == 0x8130 and 'EMCY 8130h heartbeat' in s.reason
+        r = _trigger(robot, 'enable')
+        assert not r.success and 'call ~/recover first' in r.message
+        r = _trigger(robot, 'recover')
+        assert r.success, r.message
+        _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled again')
+
+
+def test_a_killed_drive_is_reported_and_the_bridge_lives_on(tmp_path, domain_id):
+    with can_chain(tmp_path, 'z_sinusoid', domain_id) as procs, \
+            RobotStack(domain_id, None, procs[::2]) as robot:
+        robot.transition('configure')
+        robot.transition('activate')
+        _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled')
+        procs[1].kill()                            # the drive's process dies
+        s = _wait_state(robot, lambda s: 'drive 5' in s.reason, 'the lost drive reported')
+        assert 'output off' in s.reason
+        robot.spin_until(lambda: 'drive 5' in _diagnostics(robot, DiagnosticStatus.ERROR),
+                         'the ERROR diagnostic')
+        assert procs[2].poll() is None
