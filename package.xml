@@ -16,6 +16,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
@@ -26,6 +27,8 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-can</exec_depend>
   <exec_depend>python3-canopen-pip</exec_depend>   <!-- canopen, on python-can -->
+  <exec_depend>python3-serial</exec_depend>   <!-- python-can slcan/serial over a pty -->
+  <exec_depend>socat</exec_depend>   <!-- the pty pair of motor_drive_can_demo -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
 

@@ -20,6 +20,14 @@ if ! command -v cmake >/dev/null 2>&1 || ! command -v g++ >/dev/null 2>&1; then
   else echo "setup: please install cmake and g++" >&2; exit 1; fi
 fi
 
+# socat makes the pty pair that carries CAN between processes (motor_drive_can_demo)
+if ! command -v socat >/dev/null 2>&1; then
+  echo "setup: installing socat (the CAN bus between processes, ROS_SETUP.md)" >&2
+  if [ "$(id -u)" = 0 ]; then apt-get install -y -qq socat >/dev/null 2>&1 \
+      || { apt-get update -qq && apt-get install -y -qq socat >/dev/null; }
+  else echo "setup: please install socat (the CAN tests and motor_drive_can_demo need it)" >&2; fi
+fi
+
 stamp() { cat "$@" | sha256sum | cut -c1-16; }
 
 [ -x "$venv/bin/python" ] || { echo "setup: creating $venv" >&2; "$python" -m venv "$venv"; }

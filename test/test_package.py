@@ -14,6 +14,9 @@ KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yam
         'pytest': 'python3-pytest',
         'mcap': 'python3-mcap-ros2-support-pip', 'mcap_ros2': 'python3-mcap-ros2-support-pip'}
 LOCAL = {'motor_drive', 'conftest', 'graph_helpers'}
+# run-time dependencies that no import shows: the file that needs each, and what it uses
+RUNTIME = {'python3-serial': ('motor_drive/canbus/bus.py', "'slcan'"),   # python-can imports it
+           'socat': ('motor_drive/tools/can_demo.py', "['socat'")}
 
 
 def _imports(paths) -> set:
@@ -36,7 +39,9 @@ def test_package_xml_declares_every_import_and_no_other():
     needed = {KEYS.get(m, m) for m in _imports(code)}
     declared = _depends('exec_depend')
     assert needed - declared == set(), 'imported but not declared'
-    assert declared - needed == set(), 'declared but not imported'
+    assert declared - needed - set(RUNTIME) == set(), 'declared but not imported'
+    for key, (path, use) in RUNTIME.items():
+        assert use in (ROOT / path).read_text(), f'{key} declared, but {path} no longer uses it'
 
 
 def test_package_xml_declares_the_test_imports():

@@ -18,7 +18,7 @@ import pytest
 
 from motor_drive.canbus.device import ABORT_TOO_HIGH, DriveDevice
 from motor_drive.canbus.dictionary import COUNTS, drive_dictionary
-from motor_drive.canbus.log import CanLog
+from motor_drive.canbus.bus import BusConfig, open_network
 from motor_drive.canbus.simulated_axis import SimulatedAxis
 from motor_drive.core.cia402 import State
 from motor_drive.core.scenario import load_scenario
@@ -30,13 +30,17 @@ logging.getLogger('canopen.profiles.p402').setLevel(logging.ERROR)
 _CHANNELS = itertools.count()
 
 
-def _bus(overrides=None):
-    """A master and the device on a virtual channel of their own; Zhou's stepper behind."""
+def _bus(overrides=None, log=''):
+    """
+    A master and the device on a virtual channel of their own; Zhou's stepper behind; the
+    master's traffic, both ways, to the BLF file ``log`` if given.
+    """
     channel = f'motor_drive_test_{os.getpid()}_{next(_CHANNELS)}'
     cfg = load_scenario(resolve_scenario('z_sinusoid'), overrides or {})
-    dev_net, master_net = canopen.Network(), canopen.Network()
+    dev_net = canopen.Network()
     dev_net.connect(interface='virtual', channel=channel)
-    master_net.connect(interface='virtual', channel=channel)
+    master_net, close_master = open_network(BusConfig('virtual', channel, log=str(log)))
+    master_net.close_log = close_master
     device = DriveDevice(dev_net, NODE, SimulatedAxis(cfg), unit='rad')
     master = canopen.BaseNode402(NODE, drive_dictionary(NODE))
     master_net.add_node(master)
@@ -69,8 +73,8 @@ def bus():
 
 def _close(device, nets) -> None:
     device.close()
-    for net in nets[:2]:
-        net.disconnect()
+    nets[0].disconnect()
+    nets[1].close_log()
 
 
 def test_canopens_master_enables_the_drive_and_it_moves_to_the_target(bus):
@@ -160,21 +164,23 @@ def test_cyclic_synchronous_position_over_pdos_and_sync(tmp_path):
     through RPDO1's controlword, and one target per SYNC moves the axis; TPDO1/2 report it.
     The host's traffic goes to a BLF file that python-can's reader reads back frame by frame.
     """
+    log = tmp_path / 'can.blf'
     device, master, nets = _bus({'load': {'coulomb': 0.0, 'static': 0.0},
-                                 'motor': {'K_C': 0.0}, 'plant': {'ripple_amplitude': 0.0}})
+                                 'motor': {'K_C': 0.0}, 'plant': {'ripple_amplitude': 0.0}},
+                                log=log)
     cycle = None
     try:
         master.nmt.state = 'PRE-OPERATIONAL'
         master.setup_402_state_machine()                   # the mapping, read by SDO
         assert 0x6041 in master.tpdo_values and 0x6040 in master.rpdo_pointers
         master.nmt.state = 'OPERATIONAL'
-        with CanLog(tmp_path / 'can.blf', interface='virtual', channel=nets[2]):
-            cycle = Cycle(master, nets[1])
-            master.state = 'OPERATION ENABLED'
-            master.rpdo[1]['Target position'].raw = round(0.2 * COUNTS['rad'])
-            cycle.wait(800)                                # 0.8 s at 1 ms per SYNC
-            cycle.stop()
-        frames = list(can.BLFReader(str(tmp_path / 'can.blf')))
+        cycle = Cycle(master, nets[1])
+        master.state = 'OPERATION ENABLED'
+        master.rpdo[1]['Target position'].raw = round(0.2 * COUNTS['rad'])
+        cycle.wait(800)                                    # 0.8 s at 1 ms per SYNC
+        cycle.stop()
+        nets[1].close_log()                                # the log is complete
+        frames = list(can.BLFReader(str(log)))
         ids = [f.arbitration_id for f in frames]
         # every SYNC was answered by TPDO1 and TPDO2, and every RPDO1 logged
         assert ids.count(0x80) == cycle.count >= 800
