@@ -31,9 +31,10 @@ TRANSITIONS = {'configure': Transition.TRANSITION_CONFIGURE,
                'activate': Transition.TRANSITION_ACTIVATE,
                'deactivate': Transition.TRANSITION_DEACTIVATE,
                'cleanup': Transition.TRANSITION_CLEANUP}
-RECORDED = (('/joint_states', JointState, STATUS), ('/joint_commands', JointState, STATUS),
-            ('/can_bridge/drive_state', DriveState, RESULT_QOS),
-            ('/can_bridge/load_estimate', Float64, STATUS),
+# (topic in the bridge's namespace, or absolute; type; QoS)
+RECORDED = (('joint_states', JointState, STATUS), ('joint_commands', JointState, STATUS),
+            ('can_bridge/drive_state', DriveState, RESULT_QOS),
+            ('can_bridge/load_estimate', Float64, STATUS),
             ('/diagnostics', DiagnosticArray, STATUS), ('/clock', Clock, STATUS))
 
 
@@ -42,28 +43,37 @@ def _type_name(cls) -> str:
 
 
 class RobotStack:
-    """Context manager; ``procs`` (the node processes) are watched while waiting."""
+    """
+    Context manager; ``procs`` (the node processes) are watched while waiting. The
+    bridge's topics are kept under their names without ``namespace`` ('/joint_states',
+    '/can_bridge/drive_state', ...).
+    """
 
-    def __init__(self, domain_id: int, bag_path, procs=(), node: str = '/can_bridge',
+    def __init__(self, domain_id: int, bag_path, procs=(), namespace: str = '',
                  joint: str = 'joint1', timeout: float = 120.0) -> None:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node('robot_stack', context=self.context)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.procs, self.bridge, self.joint, self.timeout = procs, node, joint, timeout
+        ns = namespace.rstrip('/')
+        self.procs, self.joint, self.timeout = procs, joint, timeout
+        self.bridge = f'{ns}/can_bridge'
         self.writer = BagWriter(bag_path) if bag_path else None
         self.latest = {}
         self.joint_log = []           # (stamp in s, position) of every joint_states
         self.clock = None
         for topic, cls, qos in RECORDED:
+            name = topic if topic.startswith('/') else f'{ns}/{topic}'
+            key = '/' + topic.lstrip('/')
             if self.writer:
-                self.writer.add_topic(topic, _type_name(cls))
-            self.node.create_subscription(cls, topic, self._keeper(topic, cls), qos, raw=True)
+                self.writer.add_topic(name, _type_name(cls))
+            self.node.create_subscription(cls, name, self._keeper(name, key, cls), qos,
+                                          raw=True)
         # reliable, depth 1: what JointStateTopicSystem publishes with
-        self.pub = self.node.create_publisher(JointState, '/joint_commands', QoSProfile(
+        self.pub = self.node.create_publisher(JointState, f'{ns}/joint_commands', QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE))
-        self.lifecycle = self.node.create_client(ChangeState, f'{node}/change_state')
+        self.lifecycle = self.node.create_client(ChangeState, f'{self.bridge}/change_state')
 
     def __enter__(self) -> 'RobotStack':
         return self
@@ -75,10 +85,10 @@ class RobotStack:
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
-    def _keeper(self, topic, cls):
+    def _keeper(self, name, topic, cls):
         def keep(data):
             if self.writer:
-                self.writer.write(topic, time.time_ns(), data)
+                self.writer.write(name, time.time_ns(), data)
             msg = deserialize_message(data, cls)
             self.latest[topic] = msg
             if topic == '/joint_states' and msg.position:

@@ -128,3 +128,28 @@ def test_a_killed_drive_is_reported_and_the_bridge_lives_on(tmp_path, domain_id)
         robot.spin_until(lambda: 'drive 5' in _diagnostics(robot, DiagnosticStatus.ERROR),
                          'the ERROR diagnostic')
         assert procs[2].poll() is None
+
+
+def test_two_axes_run_side_by_side_under_their_namespaces(tmp_path, domain_id):
+    """Two bridges, two drives, one graph: a command to one axis moves that axis only."""
+    def args(ns, joint):
+        return ('-r', f'__ns:=/{ns}', '-p', f'bridge.joint:={joint}',
+                '-p', 'node.publish_clock:=false')      # one /clock per graph at most
+    with can_chain(tmp_path / 'a', 'z_sinusoid', domain_id, args('axis1', 'joint_a')) as pa, \
+            can_chain(tmp_path / 'b', 'z_sinusoid', domain_id, args('axis2', 'joint_b')) as pb, \
+            RobotStack(domain_id, None, pa + pb, namespace='/axis1', joint='joint_a') as a, \
+            RobotStack(domain_id, None, pa + pb, namespace='/axis2', joint='joint_b') as b:
+        for robot in (a, b):
+            robot.transition('configure')
+            robot.transition('activate')
+        xa, xb = a.wait_joint_state().position[0], b.wait_joint_state().position[0]
+        assert a.latest['/joint_states'].name == ['joint_a']
+        a.pub.publish(JointState(name=['joint_b'], position=[xb + 1.0]))   # not axis1's joint
+
+        def moved():
+            a.command(xa + 0.5)
+            b.executor.spin_once(timeout_sec=0.01)
+            return abs(a.latest['/joint_states'].position[0] - (xa + 0.5)) < 0.01
+        a.spin_until(moved, 'axis1 at its target')
+        assert abs(b.latest['/joint_states'].position[0] - xb) < 0.01     # axis2 stayed
+        assert _state(b).following and _state(b).joint == 'joint_b'
