@@ -74,6 +74,9 @@ class CanBridgeNode(LifecycleNode):
     """The CiA 402 host bridge; see the module docstring."""
 
     def __init__(self, **kwargs) -> None:
+        # before the node exists: a refused parameter ends __init__, then destroy_node runs
+        self.bridge = self._close_bus = self._thread = None
+        self._stop = threading.Event()
         super().__init__('can_bridge', **kwargs)
         self.settings = declare_config(self, CanBridgeSettings, CanBridgeSettings(),
                                        prefix='node.')
@@ -84,8 +87,6 @@ class CanBridgeNode(LifecycleNode):
             except ConfigError as exc:
                 self._declare_error = str(exc)
         self.diag = Diagnostics(self, 10 ** 9)
-        self.bridge = self._close_bus = self._thread = None
-        self._stop = threading.Event()
         self._events = queue.Queue()
         self._last_state = None
         self._published_key = None
@@ -193,8 +194,18 @@ class CanBridgeNode(LifecycleNode):
         period, paced = bridge.host.cfg.period, not bridge.host.cfg.wait_for_answer
         next_t = time.monotonic()
         n = 0
+        failing = ''
         while not self._stop.is_set():
-            snap = bridge.step()
+            try:
+                snap = bridge.step()
+            except Exception as exc:       # the bus itself failed (a closed port, bus-off)
+                why = f'bus cycle failed: {exc}'
+                if why != failing:
+                    self._events.put(('error', why))
+                failing = why
+                self._stop.wait(0.5)
+                continue
+            failing = ''
             self._last_state = snap
             for event in snap.events:
                 self._events.put(event)
