@@ -9,7 +9,7 @@ import math
 from motor_drive.core.drive import STATUS_TRACKING
 from motor_drive.core.scenario import build_blocks, DriveConfig, start_up
 
-__all__ = ['SimulatedAxis']
+__all__ = ['SimulatedAxis', 'IdealAxis']
 
 
 class SimulatedAxis:
@@ -61,3 +61,25 @@ class SimulatedAxis:
             self.position, self.velocity, self.load = position, est.x[2], est.x[4]
             self.torque = self.cfg.drive_model.force_constant * cmd.i_q if on else 0.0
             self.ekf_status = 1 if est.status == STATUS_TRACKING else 2
+
+
+class IdealAxis:
+    """
+    A drive without dynamics (the position is the target at once; never faults): the
+    device of the bus benchmark, which must answer a SYNC in far less than the simulated
+    drive's milliseconds so that what is measured is the bus and the host.
+    """
+
+    fault = ''
+
+    def __init__(self) -> None:
+        self.target = self.position = self.velocity = self.torque = self.load = 0.0
+        self.ekf_status = 1
+
+    def clear_fault(self) -> None:
+        pass
+
+    def advance(self, dt: float, enabled: bool) -> None:
+        self.velocity = (self.target - self.position) / dt if enabled and dt > 0 else 0.0
+        if enabled:
+            self.position = self.target

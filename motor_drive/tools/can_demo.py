@@ -135,6 +135,23 @@ def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float =
     return summary
 
 
+def sync_bench(out: pathlib.Path, domain_id: int, seconds: float = 5.0) -> dict:
+    """
+    The host's SYNC free-running at 1 kHz on its clock (host.wait_for_answer false) against
+    a device with an ideal axis: the period the bridge holds, and the round trip.
+    """
+    bridge = ('-p', 'host.wait_for_answer:=false', '-p', 'node.publish_clock:=false')
+    with can_chain(out, 'z_sinusoid', domain_id, bridge, ('--ideal-axis',)) as procs, \
+            RobotStack(domain_id, None, procs) as robot:
+        robot.transition('configure')
+        robot.transition('activate')
+        end = time.monotonic() + seconds
+        robot.spin_until(lambda: time.monotonic() > end, 'the benchmark', seconds + 60)
+        robot.transition('deactivate')
+        robot.transition('cleanup')
+    return bus_figures(out / 'can.blf', node_id=5)
+
+
 def move_duration(distance: float, v_max: float, a_max: float) -> float:
     t_acc = min(v_max / a_max, (abs(distance) / a_max) ** 0.5)
     v_peak = a_max * t_acc
@@ -186,10 +203,21 @@ def main(argv=None) -> int:
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/can_demo'))
     ap.add_argument('--scenario', default='z_sinusoid', help='the drive behind the device')
     ap.add_argument('--domain-id', type=int, default=None)
+    ap.add_argument('--sync-bench', type=float, metavar='SECONDS', default=0.0,
+                    help='instead: SYNC free-running at 1 kHz against an ideal axis')
     args = ap.parse_args(argv)
     domain = args.domain_id if args.domain_id is not None else int(
         ros_environment()['ROS_DOMAIN_ID'])
     try:
+        if args.sync_bench:
+            b = sync_bench(args.out, domain, args.sync_bench)
+            print(f'motor_drive_can_demo --sync-bench: {b["cycles"]} SYNC free-running at '
+                  f'{1 / PERIOD:.0f} Hz: period p50 {b["period_ms_p50"]:.3f} ms, p99 '
+                  f'{b["period_ms_p99"]:.3f} ms ({b["real_time_ratio"]:.3f} x real time); '
+                  f'SYNC -> TPDO1 p50 {b["round_trip_ms_p50"]:.3f} ms, p99 '
+                  f'{b["round_trip_ms_p99"]:.3f} ms; answered before the next SYNC: '
+                  f'{b["answered_in_cycle"]:.1%}')
+            return 0
         summary = run_demo(args.out, args.scenario, domain)
     except ConfigError as exc:
         print(f'motor_drive_can_demo: {exc}', file=sys.stderr)

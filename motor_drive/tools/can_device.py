@@ -15,7 +15,7 @@ import can
 
 from motor_drive.canbus.bus import BusConfig, open_network
 from motor_drive.canbus.device import DriveDevice
-from motor_drive.canbus.simulated_axis import SimulatedAxis
+from motor_drive.canbus.simulated_axis import IdealAxis, SimulatedAxis
 from motor_drive.core.config import from_dict
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import load_scenario, PROFILES
@@ -26,14 +26,15 @@ __all__ = ['main']
 
 
 def serve(scenario: str, bus: BusConfig, node_id: int, overrides: dict,
-          profile: str = 'exact', stop: threading.Event = None) -> None:
+          profile: str = 'exact', stop: threading.Event = None, ideal: bool = False) -> None:
     """Run the device until ``stop`` is set (or a signal ends the process)."""
     cfg = load_scenario(resolve_scenario(scenario), overrides, profile)
-    axis = SimulatedAxis(cfg)
+    axis = IdealAxis() if ideal else SimulatedAxis(cfg)
     network, close = open_network(bus)
     device = DriveDevice(network, node_id, axis, unit=cfg.motor.position_unit)
     stop = stop or threading.Event()
-    print(f'motor_drive_can_device: drive {node_id} ({cfg.run.name}, {cfg.motor.name}) on '
+    what = 'an ideal axis (bus benchmark)' if ideal else f'{cfg.run.name}, {cfg.motor.name}'
+    print(f'motor_drive_can_device: drive {node_id} ({what}) on '
           f'{bus.interface}:{bus.channel}', flush=True)
     try:
         while not stop.wait(0.5):
@@ -55,6 +56,8 @@ def main(argv=None) -> int:
     ap.add_argument('--log', default='', help='BLF file of the device\'s own traffic')
     ap.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE')
     ap.add_argument('--profile', choices=PROFILES, default='exact')
+    ap.add_argument('--ideal-axis', action='store_true',
+                    help='no simulated drive: the position is the target at once (benchmark)')
     args = ap.parse_args(argv)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -64,7 +67,8 @@ def main(argv=None) -> int:
                                     'log': args.log}, prefix='bus.')
         if not 1 <= args.node_id <= 127:
             raise ConfigError(f'--node-id {args.node_id}: must be 1..127')
-        serve(args.scenario, bus, args.node_id, parse_overrides(args.set), args.profile, stop)
+        serve(args.scenario, bus, args.node_id, parse_overrides(args.set), args.profile, stop,
+              args.ideal_axis)
     except (ConfigError, can.CanError) as exc:      # a bad value; a bus that will not open
         print(f'motor_drive_can_device: {exc}', file=sys.stderr)
         return 2

@@ -33,7 +33,8 @@ def bus_figures(blf_path, node_id: int, period: float = 1e-3) -> dict:
             'period_ms_p50': 1e3 * _p(periods, 50), 'period_ms_p99': 1e3 * _p(periods, 99),
             'real_time_ratio': (len(syncs) - 1) * period / span,
             'round_trip_ms_p50': 1e3 * _p(trips, 50), 'round_trip_ms_p99': 1e3 * _p(trips, 99),
-            'all_answered': len(trips) == len(syncs)}
+            'all_answered': len(trips) == len(syncs),
+            'answered_in_cycle': len(trips) / len(syncs) if len(syncs) else math.nan}
 
 
 def tracking_figures(t, position, reference, t_move: float, period: float,
