@@ -13,6 +13,7 @@ is driven free-running on the host's clock.
 """
 
 import dataclasses
+import pathlib
 import threading
 import time
 
@@ -55,6 +56,8 @@ class HostConfig:
     sdo_timeout: float = dataclasses.field(default=5.0, metadata=spec(
         's', gt=0.0, le=60.0, doc='SDO response timeout'))
     wait_for_answer: bool = True
+    eds: str = dataclasses.field(default='', metadata=spec(
+        doc="the drive's EDS file ('': the CiA 402 objects of motor_drive's dictionary)"))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -78,7 +81,7 @@ class DriveHost:
 
     def __init__(self, network, cfg: HostConfig, od=None) -> None:
         self.cfg, self.network = cfg, network
-        self.node = canopen.RemoteNode(cfg.node_id, od or drive_dictionary(cfg.node_id))
+        self.node = canopen.RemoteNode(cfg.node_id, od or self._dictionary(cfg))
         self.node.sdo.RESPONSE_TIMEOUT = cfg.sdo_timeout
         network.add_node(self.node)
         self.sm = Cia402Host()
@@ -90,6 +93,16 @@ class DriveHost:
         self._answered = threading.Event()
         self._heartbeat = None
         self.sent_cycles = 0
+
+    @staticmethod
+    def _dictionary(cfg: HostConfig):
+        """The drive's object dictionary: its EDS (any vendor's), or the standard objects."""
+        if not cfg.eds:
+            return drive_dictionary(cfg.node_id)
+        path = pathlib.Path(cfg.eds)
+        if not path.is_file():
+            raise ConfigError(f'host.eds = {cfg.eds!r}: no such file')
+        return canopen.import_od(str(path), cfg.node_id)
 
     # --- set-up -------------------------------------------------------------------------
     def configure(self) -> None:

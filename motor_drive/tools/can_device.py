@@ -12,9 +12,11 @@ import sys
 import threading
 
 import can
+import canopen
 
 from motor_drive.canbus.bus import BusConfig, open_network
 from motor_drive.canbus.device import DriveDevice
+from motor_drive.canbus.dictionary import drive_dictionary
 from motor_drive.canbus.simulated_axis import IdealAxis, SimulatedAxis
 from motor_drive.core.config import from_dict
 from motor_drive.core.errors import ConfigError
@@ -51,7 +53,9 @@ def main(argv=None) -> int:
     ap.add_argument('scenario', nargs='?', default='z_sinusoid',
                     help=f'the drive behind the device: {scenario_names()}')
     ap.add_argument('--interface', default='slcan')
-    ap.add_argument('--channel', required=True, help='serial port (pty) or channel name')
+    ap.add_argument('--channel', help='serial port (pty) or channel name')
+    ap.add_argument('--write-eds', metavar='FILE',
+                    help="only write the drive's object dictionary as an EDS file and exit")
     ap.add_argument('--node-id', type=int, default=5)
     ap.add_argument('--log', default='', help='BLF file of the device\'s own traffic')
     ap.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE')
@@ -62,6 +66,12 @@ def main(argv=None) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    if args.write_eds:
+        canopen.export_od(drive_dictionary(args.node_id), args.write_eds, doc_type='eds')
+        print(f'motor_drive_can_device: wrote {args.write_eds} (node {args.node_id})')
+        return 0
+    if not args.channel:
+        ap.error('--channel is required (or --write-eds)')
     try:
         bus = from_dict(BusConfig, {'interface': args.interface, 'channel': args.channel,
                                     'log': args.log}, prefix='bus.')

@@ -135,3 +135,25 @@ def _wait_for(predicate, timeout: float = 30.0):
     while not predicate() and time.monotonic() < deadline:
         time.sleep(0.01)
     return predicate()
+
+
+def test_the_host_drives_the_device_from_its_eds(tmp_path):
+    """The device's dictionary written as an EDS (as a vendor ships one), read by the host."""
+    import subprocess
+    import sys
+    eds = tmp_path / 'drive.eds'
+    subprocess.run([sys.executable, '-m', 'motor_drive.tools.can_device', '--write-eds',
+                    str(eds)], check=True, capture_output=True)
+    p = Pair(eds=str(eds))
+    try:
+        p.host.configure()
+        p.host.sm.request(State.OPERATION_ENABLED)
+        p.run(5)
+        assert p.device.sm.state is State.OPERATION_ENABLED
+    finally:
+        p.close()
+
+
+def test_a_missing_eds_is_named():
+    with pytest.raises(ConfigError, match=r"host.eds = 'nope.eds': no such file"):
+        DriveHost(canopen.Network(), HostConfig(eds='nope.eds'))
