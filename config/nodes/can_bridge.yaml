@@ -13,7 +13,7 @@
     bridge:
       joint: joint1               # the URDF joint
       unit: rad                   # rad (rotary) or m (linear)
-      mode: position              # the joint_commands field followed: position | velocity
+      mode: cyclic_position       # cyclic_position | profile_position | velocity
       answer_timeout: 10.0        # s for the drive to answer a SYNC
     host:
       node_id: 5                  # the drive

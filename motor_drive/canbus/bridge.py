@@ -12,10 +12,11 @@ import math
 import threading
 
 from motor_drive.canbus.dictionary import COUNTS
-from motor_drive.canbus.host import DriveHost, HostConfig
+from motor_drive.canbus.host import CSP, DriveHost, HostConfig
 from motor_drive.core.cia402 import State
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.joint_command import FollowerConfig, JointCommandFollower
+from motor_drive.core.profile_position import NEW_SET_POINT, SET_POINT_ACK
 
 __all__ = ['AxisBridge', 'BridgeConfig', 'Snapshot', 'EMCY_NAMES']
 
@@ -25,14 +26,20 @@ EMCY_NAMES = {0x1000: 'generic error', 0x2310: 'continuous over-current',
               0x8611: 'following error / estimator lost', 0x8A00: 'positioning controller'}
 
 
+# the bridge's modes -> 0x6060 (the joint_commands field: position, or velocity)
+MODES = {'cyclic_position': CSP, 'velocity': CSP, 'profile_position': 1}
+
+
 @dataclasses.dataclass(frozen=True)
 class BridgeConfig:
     joint: str = dataclasses.field(default='joint1', metadata=spec(
         doc='joint name in joint_states / joint_commands (the URDF joint)'))
     unit: str = dataclasses.field(default='rad', metadata=spec(
         choices=tuple(COUNTS), doc='of the joint position: rad (rotary) or m (linear)'))
-    mode: str = dataclasses.field(default='position', metadata=spec(
-        choices=('position', 'velocity'), doc='the joint_commands field followed'))
+    mode: str = dataclasses.field(default='cyclic_position', metadata=spec(
+        choices=tuple(MODES), doc='cyclic_position and velocity: a target per SYNC (CSP; '
+        'velocity commands integrated by the host); profile_position: each commanded '
+        'position a set-point the drive plans to'))
     answer_timeout: float = dataclasses.field(default=10.0, metadata=spec(
         's', gt=0.0, le=600.0, doc='wall time for the drive to answer a SYNC (TPDO1)'))
 
@@ -80,10 +87,23 @@ class AxisBridge:
         self._stopped = ''
         self._lost = ''
         self._events = []
+        # profile position: the commanded set-point, the one handed over, and the handshake
+        # idle -> raise (bit 4 up with the target) -> wait_ack -> lower (bit 4 down) -> idle
+        self._set_point = self._sent = None
+        self._handshake = 'idle'
 
     def configure(self) -> None:
         with self.lock:
             self.host.configure()
+            self._write_mode(self.mode)
+
+    def _write_mode(self, mode: str) -> None:
+        """0x6060 by SDO; for profile position also its velocity and acceleration."""
+        sdo, f = self.host.node.sdo, self.follower.cfg
+        if mode == 'profile_position':
+            sdo[0x6081].raw = round(f.max_velocity * self.counts)
+            sdo[0x6083].raw = round(f.deceleration * self.counts)
+        sdo[0x6060].raw = MODES[mode]
 
     def close(self) -> None:
         with self.lock:
@@ -122,6 +142,8 @@ class AxisBridge:
             if self.host.state is not State.OPERATION_ENABLED:
                 return False, f'not enabled ({self._state_name()})'
             self.follower.halt(self.t, 'halted: controlled stop, ~/enable to go on')
+            if self.mode == 'profile_position':       # the drive plans back to here
+                self._new_set_point(self._actual())
             return True, 'halting'
 
     def recover(self) -> tuple:
@@ -137,36 +159,70 @@ class AxisBridge:
 
     def set_mode(self, mode: str) -> tuple:
         with self.lock:
+            if mode not in MODES:
+                return False, f'mode {mode!r}: not one of {sorted(MODES)}'
             if self.mode != mode:
-                self.mode = mode
                 self.follower.halt(self.t, f'{mode} mode: controlled stop, ~/enable to go on')
+                self._write_mode(mode)
+                self.mode = mode
+                self._set_point = self._sent = None
+                self._handshake = 'idle'
             return True, f'{mode} mode'
 
     # --- joint commands -------------------------------------------------------------------
     def command(self, position: float = None, velocity: float = None) -> tuple:
         """A joint command (None: the field is absent); (accepted, why not)."""
         with self.lock:
-            value = position if self.mode == 'position' else velocity
-            if value is None:
-                return False, f'{self.mode} mode: the command has no {self.mode}'
+            field = 'velocity' if self.mode == 'velocity' else 'position'
+            if (velocity if field == 'velocity' else position) is None:
+                return False, f'{self.mode} mode: the command has no {field}'
             given = [v for v in (position, velocity) if v is not None]
             if not all(math.isfinite(v) for v in given):
                 return False, f'not finite ({position}, {velocity}): ignored'
-            if self.mode == 'velocity':
+            if self.mode == 'profile_position':
+                if self.follower.halted:
+                    return False, f'not following: {self.follower.stop_reason}'
+                if position != self._set_point:
+                    self._new_set_point(position)
+                return True, ''
+            if field == 'velocity':
                 position = None
             if not self.follower.command(self.t, position, velocity):
                 return False, f'not following: {self.follower.stop_reason}'
             return True, ''
 
+    def _new_set_point(self, position: float) -> None:
+        self._set_point = position
+        if self._handshake == 'idle':
+            self._handshake = 'raise'
+
     # --- the cycle ------------------------------------------------------------------------
     def step(self) -> Snapshot:
         with self.lock:
             enabled = self.host.state is State.OPERATION_ENABLED
-            target = self.follower.target(self.t)[0] if enabled else self._actual()
-        answered = self.host.cycle(target * self.counts, self.cfg.answer_timeout)
+            bits = 0
+            if not enabled:
+                target = self._actual()
+            elif self.mode == 'profile_position':
+                if self._handshake == 'raise':      # the drive latches it at this edge
+                    self._sent, self._handshake = self._set_point, 'wait_ack'
+                target = self._actual() if self._sent is None else self._sent
+                bits = NEW_SET_POINT if self._handshake == 'wait_ack' else 0
+            else:
+                target = self.follower.target(self.t)[0]
+        answered = self.host.cycle(target * self.counts, self.cfg.answer_timeout, bits)
         with self.lock:
             self._after_cycle(answered)
+            self._step_handshake()
             return self._snapshot(target)
+
+    def _step_handshake(self) -> None:
+        """Profile position: bit 4 up until the drive acknowledges, down until it lets go."""
+        ack = self.host.feedback.statusword & SET_POINT_ACK
+        if self._handshake == 'wait_ack' and ack:
+            self._handshake = 'lower'
+        elif self._handshake == 'lower' and not ack:     # one that came meanwhile goes next
+            self._handshake = 'raise' if self._set_point != self._sent else 'idle'
 
     def _after_cycle(self, answered: bool) -> None:
         host = self.host

@@ -17,6 +17,7 @@ from canopen.sdo import SdoAbortedError
 
 from motor_drive.canbus.dictionary import COUNTS, drive_dictionary
 from motor_drive.core.cia402 import Cia402, State
+from motor_drive.core.profile_position import ProfilePosition
 
 __all__ = ['DriveDevice', 'EMCY_CODES', 'ABORT_TOO_HIGH', 'ABORT_TOO_LOW']
 
@@ -50,6 +51,9 @@ class DriveDevice:
         network.subscribe(self.node.sdo[0x1005].raw, self._on_sync)
         self.cycles = 0
         self.sm = Cia402(self.node.sdo[0x605A].raw)
+        self.pp = ProfilePosition()          # 0x6060 = 1
+        self.cw = 0                          # the last controlword
+        self.target = axis.target            # 0x607A, in the unit of position
         self.node.add_read_callback(self._read)
         self.node.add_write_callback(self._write)
         self.sm.booted()
@@ -90,7 +94,7 @@ class DriveDevice:
 
     def _read(self, index: int, subindex: int, od):
         axis = self.axis
-        values = {0x6041: lambda: self.sm.statusword, 0x603F: lambda: self.sm.error_code,
+        values = {0x6041: self._statusword, 0x603F: lambda: self.sm.error_code,
                   0x1001: lambda: 0x01 if self.sm.error_code else 0,
                   0x6061: lambda: self.node.sdo[0x6060].raw,
                   0x6064: lambda: round(axis.position * self.counts),
@@ -98,6 +102,15 @@ class DriveDevice:
                   0x6077: lambda: round(axis.torque / (self.node.sdo[0x6076].raw * 1e-6)),
                   0x2000: lambda: axis.ekf_status, 0x2001: lambda: axis.load}
         return values[index]() if index in values else None
+
+    def _mode(self) -> int:
+        return self.node.sdo[0x6060].raw
+
+    def _statusword(self) -> int:
+        word = self.sm.statusword
+        if self._mode() == 1 and self.sm.state is State.OPERATION_ENABLED:
+            word |= self.pp.bits(self.axis.position, self.node.sdo[0x6067].raw / self.counts)
+        return word
 
     def _write(self, index: int, subindex: int, od, data: bytes) -> None:
         if index == 0x1017:
@@ -118,12 +131,15 @@ class DriveDevice:
         if index == 0x1016:              # watch this host's heartbeat from now on
             self.network.subscribe(0x700 + (value >> 16 & 0x7F), self._on_heartbeat)
         elif index == 0x6040:
+            self.cw = value
             was = self.sm.state
             self.sm.controlword(value)
             if was is State.FAULT and self.sm.state is not State.FAULT:
                 self.axis.clear_fault()      # transition 15: the drive tries again
         elif index == 0x607A:
-            self.axis.target = value / self.counts
+            self.target = value / self.counts
+            if self._mode() != 1:         # cyclic synchronous: the target is the reference
+                self.axis.target = self.target
         elif index == 0x605A:
             self.sm.quick_stop_option = value
 
@@ -148,11 +164,23 @@ class DriveDevice:
         """One bus cycle: run the axis, turn its fault into the fault reaction and an EMCY."""
         with self.lock:
             self.cycles += 1
-            self.axis.advance(dt, self.sm.state is State.OPERATION_ENABLED)
+            enabled = self.sm.state is State.OPERATION_ENABLED
+            if self._mode() == 1:            # profile position: the drive plans the move
+                self._profile_position(dt, enabled)
+            self.axis.advance(dt, enabled)
             if self.axis.fault:
                 self._drive_fault(emcy_code(self.axis.fault), self.axis.fault)
             if self.sm.state is State.QUICK_STOP_ACTIVE:
                 self.sm.stopped()        # the output is cut at once: the braking is done
+
+    def _profile_position(self, dt: float, enabled: bool) -> None:
+        if not enabled:
+            self.pp.reset(self.axis.position)
+            return
+        sdo = self.node.sdo
+        self.pp.update(self.cw, self.target, sdo[0x6081].raw / self.counts,
+                       sdo[0x6083].raw / self.counts)
+        self.axis.target = self.pp.reference(dt, self.axis.position)
 
     def _drive_fault(self, code: int, reason: str) -> None:
         """Fault reaction (13, then 14: the output is cut at once) and EMCY, once."""

@@ -176,13 +176,14 @@ class DriveHost:
     def _on_heartbeat(self, _can_id, _data, _timestamp) -> None:
         self.drive_seen = time.monotonic()
 
-    def cycle(self, target: float, answer_timeout: float = 10.0) -> bool:
+    def cycle(self, target: float, answer_timeout: float = 10.0, bits: int = 0) -> bool:
         """
-        One bus period: RPDO1 (the controlword of the walk, ``target`` in increments),
-        SYNC; lock-step waits for the answer. False if it did not come in time.
+        One bus period: RPDO1 (the controlword of the walk with the mode's ``bits``,
+        ``target`` in increments), SYNC; lock-step waits for the answer. False if it did
+        not come in time.
         """
         rpdo = self.node.rpdo[1]
-        rpdo[0].raw = self.sm.controlword(self.feedback.statusword)
+        rpdo[0].raw = self.sm.controlword(self.feedback.statusword) | bits
         rpdo[1].raw = round(target)
         self._answered.clear()
         rpdo.transmit()

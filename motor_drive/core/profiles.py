@@ -14,7 +14,7 @@ import numpy as np
 from motor_drive.core.config import check_fields, config_dir, spec
 from motor_drive.core.errors import ConfigError
 
-__all__ = ['ReferenceConfig', 'make_profile', 'SewingMachine', 'MOTIONS']
+__all__ = ['ReferenceConfig', 'make_profile', 'trapezoid_move', 'SewingMachine', 'MOTIONS']
 
 MOTIONS = ('speed_steps', 'sinusoid', 'cubic', 'waypoints')   # with speed and acceleration
 
@@ -84,7 +84,7 @@ class ReferenceConfig:
                                   f'{x_min} .. {x_max} m')
 
 
-def _trapezoid(distance: float, v_max: float, a_max: float):
+def trapezoid_move(distance: float, v_max: float, a_max: float):
     """Return (duration, position(t)) of a rest-to-rest move of signed ``distance``."""
     d = abs(distance)
     sign = math.copysign(1.0, distance)
@@ -215,7 +215,7 @@ def make_profile(cfg: ReferenceConfig):
     moves = []
     t0 = cfg.t_start
     for a, b in zip(xs[:-1], xs[1:]):
-        total, pos = _trapezoid(b - a, cfg.v_max, cfg.a_max)
+        total, pos = trapezoid_move(b - a, cfg.v_max, cfg.a_max)
         moves.append((t0, t0 + total, a, pos))
         t0 += total + cfg.period
 

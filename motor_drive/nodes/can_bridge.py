@@ -8,8 +8,9 @@ subscribes ``joint_commands`` (sensor_msgs/JointState, position or velocity by t
 ``~/load_estimate`` (std_msgs/Float64) from a motor_drive drive's TPDO3; ``~/drive_state``
 (motor_drive_msgs/DriveState, latched); ``/diagnostics``; ``/clock`` (bus time) with
 ``node.publish_clock``. Trigger services with ros2_canopen's names: ``~/init``,
-``~/enable``, ``~/disable``, ``~/halt``, ``~/recover``, ``~/position_mode``,
-``~/velocity_mode``.
+``~/enable``, ``~/disable``, ``~/halt``, ``~/recover``, ``~/position_mode`` (profile
+position: the drive plans to each commanded position), ``~/cyclic_position_mode`` (a target
+per SYNC), ``~/velocity_mode`` (velocity commands, integrated into the cyclic target).
 
 Lifecycle (ros2_control's hardware semantics): configure validates the parameters, opens
 the bus, configures and starts the drive (NMT) and begins the bus cycles, the output off;
@@ -31,7 +32,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from motor_drive.canbus.bridge import AxisBridge, BridgeConfig
+from motor_drive.canbus.bridge import AxisBridge, BridgeConfig, MODES
 from motor_drive.canbus.bus import BusConfig, open_network
 from motor_drive.canbus.host import HostConfig
 from motor_drive.core.config import check_fields, spec
@@ -96,9 +97,12 @@ class CanBridgeNode(LifecycleNode):
         self.pub_state = self.create_publisher(DriveState, '~/drive_state', RESULT_QOS)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', STATUS)
         self.create_subscription(JointState, 'joint_commands', self.on_command, COMMAND_QOS)
+        # ros2_canopen's names: position_mode is profile position, cyclic_position_mode CSP
         for name, handler in (('init', 'init'), ('enable', 'enable'), ('disable', 'disable'),
                               ('halt', 'halt'), ('recover', 'recover'),
-                              ('position_mode', 'position'), ('velocity_mode', 'velocity')):
+                              ('position_mode', 'profile_position'),
+                              ('cyclic_position_mode', 'cyclic_position'),
+                              ('velocity_mode', 'velocity')):
             self.create_service(Trigger, f'~/{name}', self._service(handler))
         self.create_timer(0.05, self.report, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diag.set(OK, 'unconfigured: ros2 lifecycle set <node> configure')
@@ -272,7 +276,7 @@ class CanBridgeNode(LifecycleNode):
                 resp.success, resp.message = False, 'not configured: ros2 lifecycle set ' \
                     f'{self.get_fully_qualified_name()} configure'
                 return resp
-            if what in ('position', 'velocity'):
+            if what in MODES:
                 resp.success, resp.message = bridge.set_mode(what)
             elif what in ('init', 'enable', 'recover') and not self.active:
                 resp.success, resp.message = False, 'inactive: the output lives only while ' \

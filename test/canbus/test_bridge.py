@@ -94,7 +94,8 @@ def test_bad_commands_are_refused_by_name(rig):
     bridge, _device = rig
     _enable(bridge)
     assert bridge.command(position=float('nan')) == (False, 'not finite (nan, None): ignored')
-    assert bridge.command(velocity=1.0) == (False, 'position mode: the command has no position')
+    assert bridge.command(velocity=1.0) == (False, 'cyclic_position mode: the command has no '
+                                                   'position')
     assert bridge.set_mode('velocity')[0]
     ok, why = bridge.command(velocity=1.0)
     assert not ok and 'velocity mode: controlled stop' in why     # a mode switch halts
@@ -144,3 +145,34 @@ def test_a_silent_bus_is_named_and_the_output_goes_off(rig):
     assert bridge.host.sm.goal.value == 'SWITCH ON DISABLED'
     ok, why = bridge.enable()
     assert not ok and 'no answer to SYNC' in why
+
+
+def test_profile_position_the_drive_plans_each_set_point(rig):
+    """
+    Profile position (0x6060 = 1): one command, the new set-point handshake (bit 4 up,
+    acknowledged by bit 12, down), the drive's own trapezoid at 0x6081/0x6083 (the
+    follower's 20 rad/s, 200 rad/s^2), target reached (bit 10) at the end.
+    """
+    bridge, device = rig
+    assert bridge.set_mode('profile_position') == (True, 'profile_position mode')
+    assert device.node.sdo[0x6060].raw == 1
+    x0 = _enable(bridge).position
+    assert bridge.command(position=x0 + 1.0) == (True, '')
+    trace = [bridge.step() for _ in range(400)]
+    words = [s.statusword for s in trace]
+    acked = next(i for i, w in enumerate(words) if w & 0x1000)
+    assert any(not w & 0x1000 for w in words[acked:])       # the handshake closed
+    # 1 rad at 200 rad/s^2 never reaches 20 rad/s: a triangle of 2 sqrt(1 / 200) = 0.141 s
+    # peaking at 14.1 rad/s; reached once the plan ended and the axis is in the window
+    t_move = 2 * math.sqrt(1.0 / 200.0)
+    reached = next(i for i, w in enumerate(words) if i > acked and w & 0x400)
+    assert t_move / 1e-3 <= reached - acked <= t_move / 1e-3 + 150
+    assert trace[-1].position == pytest.approx(x0 + 1.0, abs=math.radians(0.5))
+    steps = [b.position - a.position for a, b in zip(trace, trace[1:])]
+    assert max(steps) < 200.0 * t_move / 2 * 1e-3 * 1.3      # about the peak speed
+    # a second set-point: the handshake goes round again, the drive plans back
+    assert bridge.command(position=x0) == (True, '')
+    for _ in range(400):
+        snap = bridge.step()
+    assert snap.position == pytest.approx(x0, abs=math.radians(0.5))
+    assert snap.statusword & 0x400 and not snap.statusword & 0x1000

@@ -72,7 +72,7 @@ def test_the_lifecycle_gates_the_output_and_bad_commands_are_refused(tmp_path, d
         assert not r.success and 'inactive' in r.message
         robot.transition('activate')
         s = _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled')
-        assert s.following and s.mode == 'position'
+        assert s.following and s.mode == 'cyclic_position'
         # a second commander: another joint (ignored), then NaN for ours (refused, named)
         other = robot.node.create_publisher(JointState, '/joint_commands', 1)
         robot.spin_until(lambda: robot.node.count_publishers('/joint_commands') >= 2,
