@@ -211,6 +211,7 @@ class CanBridgeNode(LifecycleNode):
                 continue
             failing = ''
             self._last_state = snap
+            self._publish_state(snap)
             for event in snap.events:
                 self._events.put(event)
             if self.settings.publish_clock:
@@ -237,23 +238,22 @@ class CanBridgeNode(LifecycleNode):
 
     # --- the executor's side --------------------------------------------------------------
     def report(self) -> None:
-        """Events to /diagnostics; the drive state, latched, when it changed."""
+        """The bus thread's events to /diagnostics (the executor's side of the queue)."""
         while not self._events.empty():
             level, text = self._events.get()
             self.diag.set(LEVELS[level], text)
-        snap = self._last_state
-        if snap is None:
+
+    def _publish_state(self, snap) -> None:
+        """The drive state, latched, in the cycle it changed (from the bus thread)."""
+        key = (snap.state, snap.error_code, snap.following, snap.reason, self.bridge.mode)
+        if key == self._published_key:
             return
-        key = (snap.state, snap.error_code, snap.following, snap.reason, self.bridge
-               and self.bridge.mode)
-        if key != self._published_key:
-            self._published_key = key
-            msg = DriveState(joint=self.bridge.cfg.joint if self.bridge else '',
-                             state=snap.state, statusword=snap.statusword,
-                             error_code=snap.error_code, mode=key[4] or '',
-                             following=snap.following, reason=snap.reason)
-            msg.header.stamp = self._stamp(snap)
-            self.pub_state.publish(msg)
+        self._published_key = key
+        msg = DriveState(joint=self.bridge.cfg.joint, state=snap.state,
+                         statusword=snap.statusword, error_code=snap.error_code,
+                         mode=self.bridge.mode, following=snap.following, reason=snap.reason)
+        msg.header.stamp = self._stamp(snap)
+        self.pub_state.publish(msg)
 
     def on_command(self, msg: JointState) -> None:
         bridge = self.bridge
