@@ -28,6 +28,7 @@ EMCY_CODES = (('sensor', 0x7300), ('current', 0x2310), ('start-up', 0x8A00),
               ('standstill', 0x8A00), ('estimator', 0x8611), ('lock', 0x8611))
 GENERIC_FAULT = 0x1000
 HEARTBEAT_LOST = 0x8130         # CiA 301: life guard / heartbeat error
+FOLLOWING_ERROR = 0x8611        # CiA 402: following error
 WATCH_PERIOD = 0.01             # s between the watchdog's looks
 
 
@@ -54,6 +55,7 @@ class DriveDevice:
         self.pp = ProfilePosition()          # 0x6060 = 1
         self.cw = 0                          # the last controlword
         self.target = axis.target            # 0x607A, in the unit of position
+        self._following_since = 0.0          # s beyond the following-error window
         self.node.add_read_callback(self._read)
         self.node.add_write_callback(self._write)
         self.sm.booted()
@@ -170,8 +172,22 @@ class DriveDevice:
             self.axis.advance(dt, enabled)
             if self.axis.fault:
                 self._drive_fault(emcy_code(self.axis.fault), self.axis.fault)
+            self._watch_following(dt, enabled)
             if self.sm.state is State.QUICK_STOP_ACTIVE:
                 self.sm.stopped()        # the output is cut at once: the braking is done
+
+    def _watch_following(self, dt: float, enabled: bool) -> None:
+        """CiA 402: |demand - actual| beyond 0x6065 for longer than 0x6066 -> 8611h."""
+        sdo = self.node.sdo
+        error = abs(self.axis.target - self.axis.position) * self.counts
+        if not enabled or error <= sdo[0x6065].raw:
+            self._following_since = 0.0
+            return
+        self._following_since += dt
+        if self._following_since * 1e3 > sdo[0x6066].raw:
+            self._drive_fault(FOLLOWING_ERROR, f'following error: {error:.0f} increments > '
+                              f'{sdo[0x6065].raw} for {self._following_since * 1e3:.0f} ms '
+                              f'(0x6065, 0x6066)')
 
     def _profile_position(self, dt: float, enabled: bool) -> None:
         if not enabled:

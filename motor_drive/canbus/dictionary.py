@@ -37,6 +37,7 @@ OBJECTS = (
     (0x6061, 'Modes of operation display', I8, 'ro', 8, None, None),
     (0x6064, 'Position actual value', I32, 'ro', 0, None, None),
     (0x6065, 'Following error window', U32, 'rw', 2000, 0, 10 ** 8),
+    (0x6066, 'Following error time out', U16, 'rw', 50, 0, 60000),    # ms
     (0x6067, 'Position window', U32, 'rw', 100, 0, 10 ** 8),         # profile position
     (0x6081, 'Profile velocity', U32, 'rw', 10 ** 5, 1, 10 ** 9),    # increments/s
     (0x6083, 'Profile acceleration', U32, 'rw', 10 ** 6, 1, 10 ** 10),   # increments/s^2

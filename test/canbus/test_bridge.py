@@ -176,3 +176,20 @@ def test_profile_position_the_drive_plans_each_set_point(rig):
         snap = bridge.step()
     assert snap.position == pytest.approx(x0, abs=math.radians(0.5))
     assert snap.statusword & 0x400 and not snap.statusword & 0x1000
+
+
+def test_a_following_error_beyond_its_window_faults_the_drive(rig):
+    """
+    A demand at once at 20 rad/s (a far command, rate-limited) that the axis lags by more
+    than a 0.01 rad window (0x6065) for more than 50 ms (0x6066): EMCY 8611h.
+    """
+    bridge, device = rig
+    device.node.sdo[0x6065].raw = round(0.01 * 40000 / (2 * math.pi))
+    x0 = _enable(bridge).position
+    bridge.command(position=x0 + 5.0)
+    errors = []
+    for _ in range(200):
+        snap = bridge.step()
+        errors += [text for level, text in snap.events if level == 'error']
+    assert errors == ['EMCY 8611h following error / estimator lost from drive 5']
+    assert 'following error' in device.sm.reason and '(0x6065, 0x6066)' in device.sm.reason
