@@ -15,8 +15,10 @@ __all__ = ['SimulatedAxis', 'IdealAxis']
 class SimulatedAxis:
     """``advance(dt, enabled)`` runs the drive's samples of dt; ``target`` is held."""
 
-    def __init__(self, cfg: DriveConfig) -> None:
+    def __init__(self, cfg: DriveConfig, trip_current: float = None) -> None:
         self.cfg = cfg
+        # the power stage's over-current trip: twice the current the controller may ask for
+        self.trip_current = trip_current or 2.0 * cfg.controller.i_max
         self.plant, self.estimator, self.controller, _ = build_blocks(cfg)
         self.startup = start_up(cfg, self.plant, self.estimator, self.controller)
         self.target = cfg.run.x0
@@ -44,6 +46,9 @@ class SimulatedAxis:
         while self._debt >= 0.5 * T_s:
             self._debt -= T_s
             meas = self.plant.measure()
+            peak = max(abs(i) for i in meas.i_abc)
+            if peak > self.trip_current:
+                self.controller.trip(f'over-current: {peak:.2f} A > {self.trip_current:.2f} A')
             est = self.estimator.step(meas)
             if enabled:
                 cmd = self.controller.step(meas, est, self._reference)

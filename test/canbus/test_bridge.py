@@ -193,3 +193,21 @@ def test_a_following_error_beyond_its_window_faults_the_drive(rig):
         errors += [text for level, text in snap.events if level == 'error']
     assert errors == ['EMCY 8611h following error / estimator lost from drive 5']
     assert 'following error' in device.sm.reason and '(0x6065, 0x6066)' in device.sm.reason
+
+
+def test_an_over_current_trips_the_power_stage(rig):
+    """
+    The trip level set below what a 20 rad/s demand draws: the position loop (94 rad/s,
+    z_sinusoid) accelerates the rotor to it in about 1/94 s, J v w / K_m = 5e-5 * 20 * 94 /
+    0.35 = 0.27 A > 0.2 A: EMCY 2310h, FAULT.
+    """
+    bridge, device = rig
+    device.axis.trip_current = 0.2
+    x0 = _enable(bridge).position
+    bridge.command(position=x0 + 5.0)
+    errors = []
+    for _ in range(100):
+        snap = bridge.step()
+        errors += [text for level, text in snap.events if level == 'error']
+    assert errors == ['EMCY 2310h continuous over-current from drive 5']
+    assert device.sm.reason.startswith('over-current: ') and snap.state == 'FAULT'
