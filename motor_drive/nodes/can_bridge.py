@@ -39,7 +39,7 @@ from motor_drive.core.config import check_fields, spec
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.joint_command import FollowerConfig
 from motor_drive.nodes import conversions as conv
-from motor_drive.nodes.common import Diagnostics, ERROR, OK, run, WARN
+from motor_drive.nodes.common import Diagnostics, ERROR, OK, RCLError, run, WARN
 from motor_drive.nodes.params import declare_config, read_config
 from motor_drive.nodes.qos import RESULT_QOS, STATUS
 
@@ -160,6 +160,13 @@ class CanBridgeNode(LifecycleNode):
         super().destroy_node()
 
     def _close(self) -> None:
+        """Switch the drive off (while the cycles still run), stop them, close the bus."""
+        if self._thread is not None and self._thread.is_alive():
+            self.bridge.disable()
+            deadline = time.monotonic() + 2.0
+            while time.monotonic() < deadline and not (
+                    self._last_state and self._last_state.state == 'SWITCH ON DISABLED'):
+                time.sleep(0.01)
         self._stop.set()
         if self._thread is not None:
             self._thread.join(30.0)
@@ -198,7 +205,7 @@ class CanBridgeNode(LifecycleNode):
         period, paced = bridge.host.cfg.period, not bridge.host.cfg.wait_for_answer
         next_t = time.monotonic()
         n = 0
-        failing = ''
+        failing, ros_up = '', True
         while not self._stop.is_set():
             try:
                 snap = bridge.step()
@@ -211,13 +218,17 @@ class CanBridgeNode(LifecycleNode):
                 continue
             failing = ''
             self._last_state = snap
-            self._publish_state(snap)
             for event in snap.events:
                 self._events.put(event)
-            if self.settings.publish_clock:
-                self.pub_clock.publish(ClockMsg(clock=conv.stamp(snap.t)))
-            if n % every == 0:
-                self._publish(snap)
+            try:
+                if ros_up:
+                    self._publish_state(snap)
+                    if self.settings.publish_clock:
+                        self.pub_clock.publish(ClockMsg(clock=conv.stamp(snap.t)))
+                    if n % every == 0:
+                        self._publish(snap)
+            except RCLError:               # Ctrl-C shut ROS down: the bus goes on until
+                ros_up = False             # _close has switched the drive off
             n += 1
             if paced:                  # a real drive: SYNC on the host's clock
                 next_t += period

@@ -44,7 +44,8 @@ def serve(scenario: str, bus: BusConfig, node_id: int, overrides: dict,
     finally:
         device.close()
         close()
-        print(f'motor_drive_can_device: stopped after {device.cycles} cycles', flush=True)
+        print(f'motor_drive_can_device: stopped after {device.cycles} cycles in '
+              f'{device.sm.state.value}', flush=True)
 
 
 def main(argv=None) -> int:

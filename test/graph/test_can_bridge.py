@@ -153,3 +153,20 @@ def test_two_axes_run_side_by_side_under_their_namespaces(tmp_path, domain_id):
         a.spin_until(moved, 'axis1 at its target')
         assert abs(b.latest['/joint_states'].position[0] - xb) < 0.01     # axis2 stayed
         assert _state(b).following and _state(b).joint == 'joint_b'
+
+
+def test_ctrl_c_on_the_bridge_switches_the_drive_off_first(tmp_path, domain_id):
+    """SIGINT to an active bridge: the drive ends SWITCH ON DISABLED, not faulted later."""
+    with can_chain(tmp_path, 'z_sinusoid', domain_id) as procs, \
+            RobotStack(domain_id, None, procs) as robot:
+        robot.transition('configure')
+        robot.transition('activate')
+        _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled')
+        bridge, device = procs[2], procs[1]
+        os.killpg(bridge.pid, signal.SIGINT)
+        assert bridge.wait(timeout=60) == 0
+        time.sleep(2.0)                  # past the drive's 1 s watch of the host's heartbeat
+        os.killpg(device.pid, signal.SIGINT)
+        device.wait(timeout=60)
+    log = (tmp_path / 'can_device.log').read_text()
+    assert 'in SWITCH ON DISABLED' in log, log
