@@ -151,9 +151,10 @@ def _diagnostics(bag) -> list:
 def test_a_paused_recorder_loses_no_sample(domain_id, tmp_path):
     """
     Before: a recorder starved on a busy machine lost 4 of 11,250 samples of /dq_currents
-    (the writers' keep-all histories filled, and they gave up after 5 s). SIGSTOP the
-    suite's process, the recorder, until the loop's writers report waiting for it (at most
-    15 s, inside DDS's 20 s participant lease), then SIGCONT: the bag holds every sample.
+    (the writers' keep-all histories filled, and they gave up after 5 s). Starve the
+    suite's process, the recorder, as the load did: SIGSTOP for 10 s (inside DDS's 20 s
+    participant lease), SIGCONT for 0.3 s, again, until the loop's writers report waiting
+    for it (a slow loop needs several rounds to fill a history): the bag holds every sample.
     """
     out = tmp_path / 'run'
     suite = subprocess.Popen(
@@ -169,9 +170,13 @@ def test_a_paused_recorder_loses_no_sample(domain_id, tmp_path):
         mcap = out / 'bag' / 'bag.mcap'
         assert _wait(lambda: mcap.exists() and mcap.stat().st_size > 2e5, 120), \
             'the suite never recorded samples'
-        os.kill(suite.pid, signal.SIGSTOP)
-        waited = _wait(lambda: logged('waits for a slow reader'), 15)
-        os.kill(suite.pid, signal.SIGCONT)
+        waited, rounds = False, 0
+        while not waited and rounds < 60 and suite.poll() is None:
+            os.kill(suite.pid, signal.SIGSTOP)
+            waited = _wait(lambda: logged('waits for a slow reader'), 10)
+            os.kill(suite.pid, signal.SIGCONT)
+            rounds += 1
+            time.sleep(0.3)
         assert suite.wait(timeout=600) == 0
     finally:
         if suite.poll() is None:
