@@ -1,7 +1,8 @@
 """
 One robot joint on a CiA 402 drive, without ROS: the request semantics of ros2_canopen's
-Trigger services (init, enable, disable, halt, recover, position/velocity mode), the joint
-commands through the follower (deadline, rate limit, controlled stop), and one bus cycle
+Trigger services (init, enable, disable, halt, recover, the mode switches), the joint
+commands through the follower (deadline, rate limit, controlled stop) or, in profile
+position, as set-points with the new set-point handshake, and one bus cycle
 per ``step()`` returning what the node publishes. The node (nodes/can_bridge.py) runs
 ``step`` on its bus thread and wires the rest to topics and services; every method here
 takes the one lock, so both threads may call.

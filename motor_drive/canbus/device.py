@@ -3,8 +3,10 @@ motor_drive as a CiA 402 device on a CANopen bus (canopen's LocalNode): the obje
 dictionary of ``dictionary``, the state machine of ``core.cia402`` behind the controlword
 and statusword, heartbeat, EMCY on a drive fault, and SDO writes checked against each
 object's range (an out-of-range value is refused with the CiA 301 abort code, 0609 0031h
-too high or 0609 0032h too low), and a watchdog on the host's heartbeat (0x1016): lost
-while the output is enabled, it is a drive fault (8130h). Behind it, an axis
+too high or 0609 0032h too low), a watchdog on the host's heartbeat (0x1016): lost
+while the output is enabled, it is a drive fault (8130h), the following-error watch
+(0x6065/0x6066, 8611h), and profile position (0x6060 = 1, core.profile_position) beside
+cyclic synchronous position. Behind it, an axis
 (``SimulatedAxis``: the simulated sensorless drive) that ``step(dt)`` advances by one bus
 cycle. SDO, SYNC and the watchdog run on different threads: one lock orders them.
 """
