@@ -31,6 +31,7 @@ EMCY_CODES = (('sensor', 0x7300), ('current', 0x2310), ('start-up', 0x8A00),
 GENERIC_FAULT = 0x1000
 HEARTBEAT_LOST = 0x8130         # CiA 301: life guard / heartbeat error
 FOLLOWING_ERROR = 0x8611        # CiA 402: following error
+FOLLOWING_WINDOW = {'rad': 2000, 'm': 10000}      # increments (0x6065)
 WATCH_PERIOD = 0.01             # s between the watchdog's looks
 
 
@@ -53,6 +54,9 @@ class DriveDevice:
         self.node.rpdo.subscribe()
         network.subscribe(self.node.sdo[0x1005].raw, self._on_sync)
         self.cycles = 0
+        # the following-error window by the unit: 0.31 rad of a rotor, 10 mm of a glider
+        # (the ETEL's LQ loop lags 2.2 mm at 0.1 m/s)
+        self.node.sdo[0x6065].raw = FOLLOWING_WINDOW[unit]
         self.sm = Cia402(self.node.sdo[0x605A].raw)
         self.pp = ProfilePosition()          # 0x6060 = 1
         self.cw = 0                          # the last controlword

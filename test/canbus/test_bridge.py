@@ -4,6 +4,7 @@ drive: a trapezoid commanded at 100 Hz as a robot stack would, the watchdog's co
 stop, the refusals (bad commands, enable in FAULT), recover.
 """
 
+import contextlib
 import dataclasses
 import itertools
 import math
@@ -26,23 +27,31 @@ QUIET = {'load': {'coulomb': 0.0, 'static': 0.0}, 'motor': {'K_C': 0.0},
          'plant': {'ripple_amplitude': 0.0}}
 
 
-@pytest.fixture
-def rig(request):
-    overrides = getattr(request, 'param', QUIET)
+@contextlib.contextmanager
+def _rig(scenario='z_sinusoid', overrides=QUIET, unit='rad', follower=None):
+    """The simulated drive of ``scenario`` as a device and the bridge, on a virtual bus."""
     channel = f'motor_drive_bridge_{os.getpid()}_{next(_CHANNELS)}'
     nets = [canopen.Network(), canopen.Network()]
     for net in nets:
         net.connect(interface='virtual', channel=channel)
-    cfg = load_scenario(resolve_scenario('z_sinusoid'), overrides)
-    device = DriveDevice(nets[0], 5, SimulatedAxis(cfg), unit='rad')
-    bridge = AxisBridge(nets[1], BridgeConfig(), HostConfig(),
-                        FollowerConfig(deadline=0.05, deceleration=100.0))
-    bridge.configure()
-    yield bridge, device
-    bridge.close()
-    device.close()
-    for net in nets:
-        net.disconnect()
+    cfg = load_scenario(resolve_scenario(scenario), overrides)
+    device = DriveDevice(nets[0], 5, SimulatedAxis(cfg), unit=unit)
+    bridge = AxisBridge(nets[1], BridgeConfig(unit=unit), HostConfig(),
+                        follower or FollowerConfig(deadline=0.05, deceleration=100.0))
+    try:
+        bridge.configure()
+        yield bridge, device
+    finally:
+        bridge.close()
+        device.close()
+        for net in nets:
+            net.disconnect()
+
+
+@pytest.fixture
+def rig(request):
+    with _rig(overrides=getattr(request, 'param', QUIET)) as pair:
+        yield pair
 
 
 def _enable(bridge):
@@ -211,3 +220,14 @@ def test_an_over_current_trips_the_power_stage(rig):
         errors += [text for level, text in snap.events if level == 'error']
     assert errors == ['EMCY 2310h continuous over-current from drive 5']
     assert device.sm.reason.startswith('over-current: ') and snap.state == 'FAULT'
+
+
+def test_the_linear_motor_behind_the_same_device_and_bridge():
+    """Either motor (DESIGN §3): the ETEL of L-E2 in metres, 1 um increments, 20 mm."""
+    with _rig('l_e2', {}, 'm', FollowerConfig(max_velocity=0.5, deceleration=10.0)) as (
+            bridge, _device):
+        x0 = _enable(bridge).position
+        for k in range(500):                           # a 0.2 s ramp of 20 mm, then held
+            bridge.command(position=x0 + 0.02 * min(k / 200, 1.0))
+            snap = bridge.step()
+        assert snap.following and snap.position == pytest.approx(x0 + 0.02, abs=1e-4)
