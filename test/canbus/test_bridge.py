@@ -54,6 +54,15 @@ def rig(request):
         yield pair
 
 
+def _run(bridge, cycles: int):
+    """``cycles`` bus cycles; the last snapshot and the error events on the way."""
+    errors = []
+    for _ in range(cycles):
+        snap = bridge.step()
+        errors += [text for level, text in snap.events if level == 'error']
+    return snap, errors
+
+
 def _enable(bridge):
     assert bridge.enable() == (True, 'enabling')
     for _ in range(5):
@@ -117,10 +126,7 @@ def test_bad_commands_are_refused_by_name(rig):
 def test_a_drive_fault_is_reported_and_enable_refused_until_recover(rig):
     bridge, _device = rig
     _enable(bridge)
-    errors = []
-    for _ in range(200):
-        snap = bridge.step()
-        errors += [text for level, text in snap.events if level == 'error']
+    snap, errors = _run(bridge, 200)
     assert snap.state == 'FAULT' and snap.error_code == 0x7300
     assert errors == ['EMCY 7300h position sensor from drive 5']
     ok, why = bridge.enable()
@@ -196,10 +202,7 @@ def test_a_following_error_beyond_its_window_faults_the_drive(rig):
     device.node.sdo[0x6065].raw = round(0.01 * 40000 / (2 * math.pi))
     x0 = _enable(bridge).position
     bridge.command(position=x0 + 5.0)
-    errors = []
-    for _ in range(200):
-        snap = bridge.step()
-        errors += [text for level, text in snap.events if level == 'error']
+    _snap, errors = _run(bridge, 200)
     assert errors == ['EMCY 8611h following error / estimator lost from drive 5']
     assert 'following error' in device.sm.reason and '(0x6065, 0x6066)' in device.sm.reason
 
@@ -214,10 +217,7 @@ def test_an_over_current_trips_the_power_stage(rig):
     device.axis.trip_current = 0.2
     x0 = _enable(bridge).position
     bridge.command(position=x0 + 5.0)
-    errors = []
-    for _ in range(100):
-        snap = bridge.step()
-        errors += [text for level, text in snap.events if level == 'error']
+    snap, errors = _run(bridge, 100)
     assert errors == ['EMCY 2310h continuous over-current from drive 5']
     assert device.sm.reason.startswith('over-current: ') and snap.state == 'FAULT'
 
