@@ -146,6 +146,9 @@ class RobotStack:
         from t0).
         """
         self.spin_until(lambda: self.clock is not None, '/clock (bus time)')
+        # the bridge matched to our commands before the first goes out (volatile)
+        self.spin_until(lambda: self.pub.get_subscription_count() >= 1, 'the bridge to match '
+                        'joint_commands')
         t0, state = self.clock, {'next': self.clock, 'sent': 0}
         wall = time.monotonic()
 

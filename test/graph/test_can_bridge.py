@@ -75,12 +75,14 @@ def test_the_lifecycle_gates_the_output_and_bad_commands_are_refused(tmp_path, d
         assert s.following and s.mode == 'cyclic_position'
         # a second commander: another joint (ignored), then NaN for ours (refused, named)
         other = robot.node.create_publisher(JointState, '/joint_commands', 1)
-        robot.spin_until(lambda: robot.node.count_publishers('/joint_commands') >= 2,
-                         'the second commander')
-        other.publish(JointState(name=['elbow'], position=[3.0]))
-        other.publish(JointState(name=['joint1'], position=[float('nan')]))
-        robot.spin_until(lambda: 'not finite' in _diagnostics(robot, DiagnosticStatus.WARN),
-                         'the refusal of the NaN command')
+        # matched to the bridge first (a volatile message sent before is lost; it was once)
+        robot.spin_until(lambda: other.get_subscription_count() >= 1, 'the second commander')
+
+        def refused():
+            other.publish(JointState(name=['elbow'], position=[3.0]))
+            other.publish(JointState(name=['joint1'], position=[float('nan')]))
+            return 'not finite' in _diagnostics(robot, DiagnosticStatus.WARN)
+        robot.spin_until(refused, 'the refusal of the NaN command')
         assert 'joint_commands for joint1: not finite (nan, None)' in \
             _diagnostics(robot, DiagnosticStatus.WARN)
         assert _state(robot).state == 'OPERATION ENABLED'
