@@ -13,7 +13,7 @@ from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 from motor_drive.core.trace import Trace
 
-__all__ = ['typestore', 'BagWriter', 'read_trace', 'read_diagnostics', 'MSG_DIRS']
+__all__ = ['typestore', 'type_name', 'BagWriter', 'read_trace', 'read_diagnostics', 'MSG_DIRS']
 
 
 def _msg_dirs() -> list:
@@ -41,6 +41,11 @@ def typestore():
             ts.register(types)
             return ts
     raise FileNotFoundError('motor_drive_msgs .msg files not found (msg_defs/msg)')
+
+
+def type_name(cls) -> str:
+    """The rosbag2 type name of a generated message class (``sensor_msgs/msg/JointState``)."""
+    return f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
 
 
 class BagWriter:

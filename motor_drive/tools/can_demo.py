@@ -27,7 +27,7 @@ import numpy as np
 from motor_drive.canbus.simulated_axis import SimulatedAxis
 from motor_drive.core.config import config_dir
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.profiles import make_profile, ReferenceConfig
+from motor_drive.core.profiles import make_profile, ReferenceConfig, trapezoid_move
 from motor_drive.core.scenario import load_scenario
 from motor_drive.tools.can_figures import bus_figures, tracking_figures
 from motor_drive.tools.processes import ros_environment, start_node, start_process, stop
@@ -109,7 +109,7 @@ def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float =
              progress: bool = True) -> dict:
     shutil.rmtree(out / 'bag', ignore_errors=True)       # a new run, a new bag
     move = move_profile(0.0, distance, v_max, a_max)
-    t_move = move_duration(distance, v_max, a_max)
+    t_move = trapezoid_move(distance, v_max, a_max)[0]
     duration = t_move + settle
     with can_chain(out, scenario, domain_id) as procs, \
             RobotStack(domain_id, out / 'bag', procs) as robot:
@@ -150,12 +150,6 @@ def sync_bench(out: pathlib.Path, domain_id: int, seconds: float = 5.0) -> dict:
         robot.transition('deactivate')
         robot.transition('cleanup')
     return bus_figures(out / 'can.blf', node_id=5)
-
-
-def move_duration(distance: float, v_max: float, a_max: float) -> float:
-    t_acc = min(v_max / a_max, (abs(distance) / a_max) ** 0.5)
-    v_peak = a_max * t_acc
-    return 2 * t_acc + max(abs(distance) - v_peak * t_acc, 0.0) / v_peak
 
 
 def _plot(path, run, x0, direct, move) -> None:

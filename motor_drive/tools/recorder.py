@@ -17,7 +17,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP, RESULT_QOS, STATUS
-from motor_drive.tools.bag import BagWriter
+from motor_drive.tools.bag import BagWriter, type_name
 
 __all__ = ['record', 'TOPICS']
 
@@ -29,11 +29,6 @@ TOPICS = (
     ('/standstill_result', StandstillResult, RESULT_QOS),
     ('/command_authority', String, AUTHORITY_QOS),
 )
-
-
-def _type_name(cls) -> str:
-    module = cls.__module__.split('.')
-    return f'{module[0]}/msg/{cls.__name__}'
 
 
 def sample_index(cdr: bytes) -> int:
@@ -115,7 +110,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
 
     loop_subs = []
     for topic, cls, qos in TOPICS:
-        writer.add_topic(topic, _type_name(cls))
+        writer.add_topic(topic, type_name(cls))
         sub = node.create_subscription(cls, topic, make_cb(topic), qos, raw=True)
         if qos is LOCKSTEP:
             loop_subs.append(sub)

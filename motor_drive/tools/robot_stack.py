@@ -23,7 +23,7 @@ from std_msgs.msg import Float64
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.nodes.qos import RESULT_QOS, STATUS
-from motor_drive.tools.bag import BagWriter
+from motor_drive.tools.bag import BagWriter, type_name
 
 __all__ = ['RobotStack', 'TRANSITIONS']
 
@@ -36,10 +36,6 @@ RECORDED = (('joint_states', JointState, STATUS), ('joint_commands', JointState,
             ('can_bridge/drive_state', DriveState, RESULT_QOS),
             ('can_bridge/load_estimate', Float64, STATUS),
             ('/diagnostics', DiagnosticArray, STATUS), ('/clock', Clock, STATUS))
-
-
-def _type_name(cls) -> str:
-    return f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
 
 
 class RobotStack:
@@ -67,7 +63,7 @@ class RobotStack:
             name = topic if topic.startswith('/') else f'{ns}/{topic}'
             key = '/' + topic.lstrip('/')
             if self.writer:
-                self.writer.add_topic(name, _type_name(cls))
+                self.writer.add_topic(name, type_name(cls))
             self.node.create_subscription(cls, name, self._keeper(name, key, cls), qos,
                                           raw=True)
         # reliable, depth 1: what JointStateTopicSystem publishes with
