@@ -15,11 +15,12 @@ trap 'kill "${load[@]}" 2>/dev/null' EXIT
 passed=0
 for i in $(seq 1 "$runs"); do
   git clone -q "$root" "$work/$i"
+  commit=$(git -C "$work/$i" rev-parse --short HEAD)
   start=$(date +%s)
   (cd "$work/$i" && CI=true bash .ci/run </dev/null >"$work/$i.log" 2>&1)
   rc=$?
   tail=$(grep -E '^(=+ )?[0-9]+ (passed|failed)' "$work/$i.log" | tail -1)
-  echo "run $i: exit $rc, $(( $(date +%s) - start )) s: $tail"
+  echo "run $i ($commit): exit $rc, $(( $(date +%s) - start )) s: $tail"
   [ $rc = 0 ] && passed=$((passed + 1))
   rm -rf "$work/$i/.venv" "$work/$i/build"
 done
