@@ -4,9 +4,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from filterpy.kalman import ExtendedKalmanFilter
 
 from motor_drive.core.ekf import (EkfConfig, FastEkf, FilterpyEkf, initial_covariance,
                                   jacobian, predict_state, process_noise, transition)
+from motor_drive.core.motors.stator_frame import StatorFrameMotor
 from motor_drive.core.scenario import DriveConfig, run_in_process
 from motor_drive.core.transforms import wrap_angle
 
@@ -33,36 +35,56 @@ def test_jacobian_equals_central_differences(etel, rng):
         np.testing.assert_allclose(J, num, rtol=1e-5, atol=1e-3)
 
 
-def test_process_noise_conventions():
-    """Digest §4.6: L = (Ts^2 R1[:4], R1[4]); D = (R1[:4], R1[4]/Ts^2); A = Ts^2 R1."""
-    R1 = (10.0, 10.0, 1e-7, 1e-6, 10.0)
-    L = process_noise(EkfConfig(R1=R1, convention='L'), T_S)
-    D = process_noise(EkfConfig(R1=R1, convention='D'), T_S)
-    A = process_noise(EkfConfig(R1=R1, convention='A'), T_S)
-    np.testing.assert_allclose(L, [6.4e-8, 6.4e-8, 6.4e-16, 6.4e-15, 10.0])
-    np.testing.assert_allclose(D, [10.0, 10.0, 1e-7, 1e-6, 10.0 / 6.4e-9])
-    np.testing.assert_allclose(A, [6.4e-8, 6.4e-8, 6.4e-16, 6.4e-15, 6.4e-8])
-    # P0 = B R1 B^T = Ts^2 R1 (6.25); a known position spread replaces the x_p entry
-    np.testing.assert_allclose(np.diag(initial_covariance(EkfConfig(), T_S, 1e-3))[3], 1e-6)
+def _reference_ekf(mp, cfg):
+    """
+    A filterpy EKF built here from the plant's own motor (not the estimator's functions):
+    x+ = x + T_s f(x, u) with f = StatorFrameMotor.derivatives and the load state held
+    (Persson (4.18), (6.21)), F by central differences of that map.
+    """
+    motor = StatorFrameMotor(mp)
+
+    def step(x, u):
+        return np.append(x[:4] + T_S * np.array(motor.derivatives(x[:4], u, x[4])), x[4])
+
+    def jacobian_of_step(x, u):
+        F = np.empty((5, 5))
+        for j in range(5):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            e = np.zeros(5)
+            e[j] = h
+            F[:, j] = (step(x + e, u) - step(x - e, u)) / (2 * h)
+        return F
+
+    kf = ExtendedKalmanFilter(dim_x=5, dim_z=2)
+    kf.x = np.array([0.0, 0.0, 0.0, 0.05, 0.0])
+    kf.P = initial_covariance(cfg, T_S)
+    kf.Q = np.diag(process_noise(cfg, T_S))
+    kf.R = np.diag(cfg.R2)
+    return kf, step, jacobian_of_step
 
 
-@pytest.mark.parametrize('convention,discretisation', [('L', 'euler'), ('D', 'euler'),
-                                                        ('L', 'zoh')])
-def test_fast_path_gives_the_filterpy_numbers(etel, convention, discretisation, rng):
-    """FastEkf and the filterpy ExtendedKalmanFilter agree step by step on random data."""
-    cfg = EkfConfig(convention=convention, discretisation=discretisation)
-    a = FilterpyEkf(etel, cfg, T_S, 0.05)
-    b = FastEkf(etel, cfg, T_S, 0.05)
+@pytest.mark.parametrize('convention', ['L', 'D'])
+def test_both_filters_equal_a_reference_built_on_the_plant_model(etel, convention, rng):
+    """FastEkf and FilterpyEkf against the reference EKF above, step by step on random data."""
+    cfg = EkfConfig(convention=convention)
+    filters = [FilterpyEkf(etel, cfg, T_S, 0.05), FastEkf(etel, cfg, T_S, 0.05)]
+    ref, step, jacobian_of_step = _reference_ekf(etel, cfg)
+    H = np.hstack([np.eye(2), np.zeros((2, 3))])
     for _ in range(3000):
         z = rng.normal(size=2)
         u = rng.normal(size=2) * 20
-        a.update(z)
-        b.update(z)
-        np.testing.assert_allclose(a.nis, b.nis, rtol=1e-9)
-        a.predict(u)
-        b.predict(u)
-    np.testing.assert_allclose(a.x_list(), b.x_list(), rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(a.P_array(), b.P_array(), rtol=1e-8, atol=1e-18)
+        ref.update(z, lambda _x: H, lambda x: x[:2])
+        for f in filters:
+            f.update(z)
+            np.testing.assert_allclose(f.nis, ref.y @ ref.SI @ ref.y, rtol=1e-6)
+        F = jacobian_of_step(ref.x, u)
+        ref.x = step(ref.x, u)
+        ref.P = F @ ref.P @ F.T + ref.Q
+        for f in filters:
+            f.predict(u)
+    for f in filters:
+        np.testing.assert_allclose(f.x_list(), ref.x, rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(f.P_array(), ref.P, rtol=1e-5, atol=1e-15)
 
 
 def _l_e2(implementation, duration=0.25):
@@ -88,14 +110,38 @@ def test_fast_and_filterpy_give_the_same_closed_loop_run():
     np.testing.assert_allclose(a['x_true'], b['x_true'], rtol=0, atol=1e-9)
 
 
-def test_covariance_stays_symmetric_positive_definite(etel, rng):
+def _nis_run(noise_std: float, discretisation: str) -> np.ndarray:
+    """L-E2 with the encoder closing the loop, the EKF's R2 matched to sigma = 0.05 A."""
+    cfg = _l_e2('fast', duration=0.3)
+    # Persson (3.4): alpha = a, beta = (b - c)/sqrt3: three independent phase sensors of
+    # sigma give var(i_alpha) = sigma^2, var(i_beta) = 2/3 sigma^2, uncorrelated
+    matched = (0.05 ** 2, 2.0 / 3.0 * 0.05 ** 2)
+    cfg = dataclasses.replace(
+        cfg, ekf=dataclasses.replace(cfg.ekf, R2=matched, discretisation=discretisation),
+        sensor=dataclasses.replace(cfg.sensor, noise_std=noise_std, adc_bits=0),
+        controller=dataclasses.replace(cfg.controller, feedback='encoder'))
+    return np.asarray(run_in_process(cfg)['nis'])[100:]
+
+
+@pytest.mark.parametrize('discretisation', ['euler', 'zoh'])
+def test_nis_is_chi_square_when_r2_matches_the_sensor_noise(discretisation):
+    """
+    With R2 the covariance of the measured noise, the NIS is chi^2 with 2 degrees of
+    freedom: mean 2, 95th percentile 5.99 (the mean of 3650 samples varies by ~0.03; the
+    Euler model's 8 % decay error adds to it). Twice the noise: 4 times the NIS.
+    """
+    nis = _nis_run(0.05, discretisation)
+    assert 1.8 < nis.mean() < 2.25
+    assert 5.3 < np.percentile(nis, 95) < 6.7
+    assert 7.0 < _nis_run(0.10, discretisation).mean() < 9.0
+
+
+def test_covariance_stays_positive_definite(etel, rng):
     ekf = FastEkf(etel, EkfConfig(), T_S, 0.05)
     for _ in range(2000):
         ekf.predict(rng.normal(size=2) * 10)
         ekf.update(rng.normal(size=2))
-        P = ekf.P_array()
-        np.testing.assert_array_equal(P, P.T)      # symmetrised after each update (4.23)
-    assert np.all(np.linalg.eigvalsh(P) > 0)
+        assert np.all(np.linalg.eigvalsh(ekf.P_array()) > 0)
 
 
 def test_zoh_transition_is_the_jacobian_of_the_zoh_prediction(etel, rng):

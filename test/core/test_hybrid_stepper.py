@@ -4,25 +4,17 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
-from motor_drive.core.config import load_yaml
 from motor_drive.core.ekf import EkfConfig, jacobian, make_ekf, predict_state
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.motors import motor_params
 from motor_drive.core.motors.hybrid_stepper import HybridStepperParams
 from motor_drive.core.motors.stator_frame import derivatives
 
-from conftest import CONFIG
 
 # Persson §7.4.2: hand-tuned R1 over (i_a, i_b, Omega, theta_m, tau_L) and R2
 HSM_EKF = EkfConfig(R1=(15.0, 15.0, 1e-4, 1e-5, 1e-6), R2=(0.05, 0.05))
 T_S = 40e-6
-
-
-@pytest.fixture
-def hsm() -> HybridStepperParams:
-    return motor_params(load_yaml(CONFIG / 'motors' / 'sonceboz_6600_20.yaml')['motor'])
 
 
 def test_the_motor_file_is_table_7_1(hsm):
@@ -40,17 +32,6 @@ def test_a_linear_only_key_in_an_hsm_file_is_refused(hsm):
         motor_params({'kind': 'stepper'})
 
 
-def test_torque_is_K_m_i_q_without_three_halves(hsm):
-    """(7.3) with K_C = 0: J dOmega/dt = K_m i_q at any rotor angle (two phases, no 3/2)."""
-    mp = hsm.scaled(K_C=0.0)
-    for theta_m in (0.0, 0.01, 0.05):
-        th = mp.p * theta_m
-        i_q = 2.0
-        x = (-i_q * math.sin(th), i_q * math.cos(th), 0.0, theta_m)
-        assert derivatives(x, (0.0, 0.0), 0.0, mp)[2] == pytest.approx(mp.K_m * i_q / mp.J,
-                                                                        rel=1e-12)
-
-
 def test_cogging_has_four_detents_per_electrical_period(hsm):
     """No current: the torque is -K_C sin(4 theta_e + phi), zero at 4 stable detents."""
     thetas = np.linspace(0.0, hsm.pole_period, 2001)[:-1]
@@ -59,37 +40,6 @@ def test_cogging_has_four_detents_per_electrical_period(hsm):
     np.testing.assert_allclose(tau.max(), hsm.K_C, rtol=1e-5)
     stable = np.flatnonzero((tau[:-1] > 0) & (tau[1:] <= 0))    # restoring zero crossings
     assert len(stable) + (tau[-1] > 0 and tau[0] <= 0) == 4
-
-
-def test_energy_balance_over_a_driven_run(hsm):
-    """
-    Electrical energy in = copper loss + friction loss + kinetic + magnetic + cogging
-    potential energy gained, for the full model under a rotating voltage (integrated with
-    scipy, the balance from the equations' physics, not from the code's terms).
-    """
-    w_e = 2 * math.pi * 200.0            # 200 Hz electrical: 240 rpm open loop
-
-    def u(t):
-        return (4.0 * math.cos(w_e * t), 4.0 * math.sin(w_e * t))
-
-    def f(t, y):
-        d = derivatives(y[:4], u(t), 0.0, hsm)
-        ua, ub = u(t)
-        p_in = ua * y[0] + ub * y[1]
-        p_cu = hsm.R * (y[0] ** 2 + y[1] ** 2)
-        p_fr = hsm.K_f * y[2] ** 2
-        return [*d, p_in, p_cu, p_fr]
-
-    sol = solve_ivp(f, (0.0, 0.05), [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], rtol=1e-10,
-                    atol=1e-12)
-    i_a, i_b, w, th, e_in, e_cu, e_fr = sol.y[:, -1]
-    e_kin = 0.5 * hsm.J * w ** 2
-    e_mag = 0.5 * hsm.L * (i_a ** 2 + i_b ** 2)
-    # the cogging torque -K_C sin(4 p theta + phi) is -dV/dtheta of V = -K_C cos(.)/(4 p)
-    h = 4 * hsm.p
-    e_cog = -hsm.K_C / h * (math.cos(h * th) - math.cos(0.0))
-    assert abs(w) > 1.0                  # it turned
-    np.testing.assert_allclose(e_in, e_cu + e_fr + e_kin + e_mag + e_cog, rtol=1e-6)
 
 
 def test_jacobian_is_the_derivative_of_the_prediction(hsm):

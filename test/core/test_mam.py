@@ -27,17 +27,48 @@ def test_frequency_response_has_the_shape_of_fig_5_13():
     assert frequency_response(0.0, cfg) == 0.0
 
 
-def test_symmetric_winding_gives_persson_5_17():
-    """No imbalance or irregularity: u_c = (î w / 2) sqrt3 L_e cos(2 theta + pi/6) (5.17)."""
-    cfg = MamPhysicsConfig(imbalance=(0.0, 0.0, 0.0), irregularity=0.0, first_harmonic=0.0,
-                           polarity=0.0, offset=0.0, noise_std=0.0)
+def _flux_model_amplitudes(cfg: MamPhysicsConfig, L_aa: float, L_bb: float) -> np.ndarray:
+    """
+    The unexcited phase's voltage amplitude over one electrical period from Persson's flux
+    model (5.14): Psi_A, Psi_B of the two excited windings, Psi_C their geometric projection
+    (Psi_A + Psi_B)/2 (Fig. 5.18), u = dPsi_C/dt at the current's zero crossing (5.13),
+    differentiated numerically, times the chain's response at F0.
+    """
+    w = 2 * math.pi * F0
+    dt = 1e-3 / w
+
+    def psi_c(theta, t):
+        i = I_HAT * math.sin(w * t)
+        psi_a = (L_aa + cfg.L_e * math.cos(2 * theta)) * i
+        psi_b = -(L_bb + cfg.L_e * math.cos(2 * theta - 2 * math.pi / 3)) * i
+        return 0.5 * (psi_a + psi_b)
+
+    g = float(frequency_response(F0, cfg)) * cfg.f_resonance / F0   # w |H| = w_0 g
+    return np.array([(psi_c(th, dt) - psi_c(th, -dt)) / (2 * dt) * g
+                     for th in np.linspace(0, 2 * math.pi, 720, endpoint=False)])
+
+
+def test_regular_magnets_give_the_signal_of_the_flux_model():
+    """
+    Regular magnets, no offset or noise: on every phase the signal over an electrical period
+    spans what the flux model (5.14) gives (its peak, trough and mean: sqrt3 L_e, not the
+    printed 3 L_e, digest §10 item 7; the winding imbalance as a mean), repeats every half
+    period (2 theta), and the three phases are one curve shifted by a third of a period.
+    """
+    cfg = MamPhysicsConfig(irregularity=0.0, first_harmonic=0.0, polarity=0.0, offset=0.0,
+                           noise_std=0.0)
     fe = MamFrontEnd(cfg, P, np.random.default_rng(0))
-    g = float(frequency_response(F0, cfg))
-    for x in np.linspace(0, P, 17):
-        theta = 2 * math.pi * x / P + 2 * math.pi / 3          # phase c sits at +120 deg el
-        expected = 0.5 * I_HAT * 2 * math.pi * F0 * g * math.sqrt(3) * cfg.L_e * \
-            math.cos(2 * theta + math.pi / 6)
-        np.testing.assert_allclose(fe.measure(x, 'c', F0, I_HAT, 1), expected, atol=1e-12)
+    x = np.linspace(0, P, 720, endpoint=False)
+    signals = {ph: np.array([fe.measure(xi, ph, F0, I_HAT, 1) for xi in x]) for ph in 'abc'}
+    for k, ph in enumerate('abc'):
+        ref = _flux_model_amplitudes(cfg, 1e-3 + cfg.imbalance[k], 1e-3)
+        u = signals[ph]
+        np.testing.assert_allclose([u.max(), u.min(), u.mean()],
+                                   [ref.max(), ref.min(), ref.mean()], rtol=1e-4, atol=1e-9)
+        np.testing.assert_allclose(u, np.roll(u, 360), atol=1e-12)          # period P/2
+    centred = {ph: signals[ph] - signals[ph].mean() for ph in 'abc'}
+    np.testing.assert_allclose(centred['b'], np.roll(centred['a'], 240), atol=1e-12)
+    np.testing.assert_allclose(centred['c'], np.roll(centred['a'], -240), atol=1e-12)
 
 
 def test_differential_measurement_removes_the_offset():

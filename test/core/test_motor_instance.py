@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
+from motor_drive.core.inverter import InverterConfig
 from motor_drive.core.motors.linear_pmsm import LinearPmsm
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.motor_instance import PlantConfig, ThermalConfig, WindingThermal
@@ -18,7 +18,7 @@ from motor_drive.core.plant import SimulatedPlant
 from motor_drive.core.scenario import load_scenario
 from motor_drive.tools.scenarios import resolve_scenario
 
-EXACT = CurrentSensorConfig(noise_std=0.0, adc_bits=0, encoder_resolution=0.0)
+from conftest import EXACT
 
 
 def _plant(mp, instance, x0=0.0):

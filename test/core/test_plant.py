@@ -1,17 +1,17 @@
-"""Plant physics, Persson (6.9): closed forms and an independent integrator."""
+"""Plant physics, Persson (6.9), (7.1)-(7.5): closed forms and energy balances."""
 
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
 from motor_drive.core.motors.linear_pmsm import LinearPmsm
-from motor_drive.core.motors.stator_frame import derivatives
+from motor_drive.core.motors.hybrid_stepper import HybridStepper
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.plant import SimulatedPlant
+from motor_drive.core.transforms import inverse_clarke
 
-EXACT = CurrentSensorConfig(noise_std=0.0, adc_bits=0, encoder_resolution=0.0)
+from conftest import EXACT
 
 
 def _plant(mp, x0=0.05, load=LoadConfig(), rng=None):
@@ -39,24 +39,6 @@ def test_locked_rotor_current_rises_with_L_over_R(etel):
     assert abs(plant.x[2]) < 1e-12           # no force: d axis on the magnet (Persson §2.3)
 
 
-def test_coast_down_is_exponential(etel):
-    """With no current, m dv/dt = -K_f v: v = v0 exp(-K_f t / m)."""
-    plant = _plant(etel)
-    plant.x = [0.0, 0.0, 0.5, 0.05]
-    # the EMF drives current into the short-circuited windings; open them: disabled = 0 V,
-    # so compare against solve_ivp of the full model instead of the closed form
-    n = 250
-    for _ in range(n):
-        plant.apply((0.0, 0.0), True)
-        plant.advance()
-    t_end = n * InverterConfig().T_s
-
-    def f(_t, y):
-        return derivatives(y, (0.0, 0.0), 0.0, etel)
-    ref = solve_ivp(f, (0, t_end), [0.0, 0.0, 0.5, 0.05], rtol=1e-11, atol=1e-12)
-    np.testing.assert_allclose(plant.x, ref.y[:, -1], atol=1e-7)
-
-
 def test_pure_viscous_coast_down(etel):
     """Zero EMF constant (no coupling): the speed decays exactly as exp(-K_f t/m)."""
     mp = etel.scaled(K_m=1e-9)
@@ -69,33 +51,86 @@ def test_pure_viscous_coast_down(etel):
     np.testing.assert_allclose(plant.x[2], 0.5 * math.exp(-mp.K_f * t / mp.m), rtol=1e-7)
 
 
-def test_rk4_matches_solve_ivp_under_voltage_and_load(etel):
-    """RK4 at T_s/4 against scipy's adaptive solver: the same state within 1e-6."""
-    load = LoadConfig(spring_F0=7.0, spring_k=200.0, spring_x0=0.03)
-    plant = _plant(etel, x0=0.05, load=load)
-    u = (10.0, -6.0)
-    plant.apply(u, True)
-    plant.advance()
+def _phase_values(ab: tuple, phases: int) -> tuple:
+    """Winding quantities: the three phases of a star winding, or the HSM's two."""
+    return inverse_clarke(*ab) if phases == 3 else ab
+
+
+def _energy_balance(mp, model, load, x0, u_q, potential=lambda x_p: 0.0, v0=0.0):
+    """
+    Run 50 ms at T_s = 5 us with u_q commutated on the true angle (sign flipped every 5 ms)
+    and return (residual, converted): the electrical energy in, minus copper and friction
+    losses and the rise of stored energy (magnetic, kinetic, and the ``potential`` of the
+    conservative load and detent), summed over the windings themselves; and the mechanical
+    energy moved (both ways, plus friction).
+    """
+    T_s = 5e-6
+    plant = SimulatedPlant(model(mp), InverterConfig(T_s=T_s), EXACT, load, x0,
+                           np.random.default_rng(0))
+    plant.x[2] = v0
+    ph = mp.phases
+
+    def magnetic(x):
+        return 0.5 * mp.L * sum(v * v for v in _phase_values((x[0], x[1]), ph))
+
+    def mechanical(x):
+        return 0.5 * mp.inertia * x[2] ** 2 + potential(x[3])
+
+    def rates(x, u):       # power in, copper loss, friction loss
+        i = _phase_values((x[0], x[1]), ph)
+        return (sum(a * b for a, b in zip(u, i)), mp.R * sum(v * v for v in i),
+                mp.K_f * x[2] ** 2)
+
     x_start = list(plant.x)
-    n = 400
-    for _ in range(n):
-        plant.apply(u, True)
+    total = np.zeros(3)
+    throughput = 0.0       # the mechanical energy moved, both ways
+    for k in range(10000):
+        theta = mp.p * plant.x[3]
+        sign = 1.0 if (k // 1000) % 2 == 0 else -1.0
+        plant.apply((-sign * u_q * math.sin(theta), sign * u_q * math.cos(theta)), True)
+        u = _phase_values(plant.measure().u_ab, ph)     # held over [k, k+1]
+        before = plant.x
         plant.advance()
+        assert mp.x_min < plant.x[3] < mp.x_max        # an end stop would absorb energy
+        total += 0.5 * T_s * (np.array(rates(before, u)) + np.array(rates(plant.x, u)))
+        throughput += abs(mechanical(plant.x) - mechanical(before))
+    e_in, e_cu, e_f = total
+    d_mechanical = mechanical(plant.x) - mechanical(x_start)
+    d_magnetic = magnetic(plant.x) - magnetic(x_start)
+    return e_in - e_cu - e_f - d_magnetic - d_mechanical, e_f + throughput
 
-    def f(_t, y):
-        return derivatives(y, u, load.force(y[3], y[2]), etel)
-    ref = solve_ivp(f, (0, n * InverterConfig().T_s), x_start, rtol=1e-11, atol=1e-13)
-    np.testing.assert_allclose(plant.x, ref.y[:, -1], atol=1e-6)
+
+def test_energy_balance_of_the_linear_motor_on_a_spring(etel):
+    """
+    Power in at the three phase terminals = copper loss + friction + d/dt of magnetic,
+    kinetic and spring energy (Persson (6.9) with the amplitude-invariant Clarke:
+    the force must be 3/2 K_m i_q for the books to balance). Independent of the plant's code:
+    the sums are over phase quantities. The trapezoid rule at 5 us leaves ~(T_s R/L)^2/12 =
+    4e-5 of the mechanical energy moved (the bound is 1e-3); a force K_m i_q (no 3/2) leaves
+    9e-3 here and 0.35 in the coast-down below.
+    """
+    load = LoadConfig(spring_F0=7.0, spring_k=200.0, spring_x0=0.03)
+    spring = lambda x: 7.0 * x + 100.0 * (x - 0.03) ** 2                    # noqa: E731
+    residual, converted = _energy_balance(etel, LinearPmsm, load, 0.06, 20.0, spring)
+    assert converted > 0.1                                                   # J: it moved
+    assert abs(residual) < 1e-3 * converted
 
 
-def test_force_is_three_halves_K_m_i_q(etel):
-    """Persson (6.9)/(6.10): dv/dt = (3/2 K_m i_q - K_f v)/m for any rotor angle."""
-    for x_p in (0.0, 0.007, 0.019):
-        theta = etel.p * x_p
-        i_q = 2.0
-        i_a, i_b = -i_q * math.sin(theta), i_q * math.cos(theta)
-        dv = derivatives((i_a, i_b, 0.0, x_p), (0.0, 0.0), 0.0, etel)[2]
-        np.testing.assert_allclose(dv, 1.5 * etel.K_m * i_q / etel.m, rtol=1e-12)
+def test_energy_balance_of_the_stepper_with_cogging(hsm):
+    """The HSM: two windings, torque K_m i_q (no 3/2), the cogging (7.3) a detent potential."""
+    K_C, h, phi = hsm.detent
+    potential = lambda th: 0.02 * th - K_C * math.cos(h * hsm.p * th + phi) / (h * hsm.p)  # noqa
+    residual, converted = _energy_balance(hsm, HybridStepper, LoadConfig(constant=0.02), 0.0,
+                                          6.0, potential)
+    assert converted > 0.01
+    assert abs(residual) < 1e-3 * converted
+
+
+def test_a_coasting_glider_brakes_into_its_shorted_windings(etel):
+    """At 0 V the kinetic energy goes into copper (EMF-driven current) and friction."""
+    residual, converted = _energy_balance(etel, LinearPmsm, LoadConfig(), 0.06, 0.0, v0=0.5)
+    assert converted > 0.05
+    assert abs(residual) < 1e-3 * converted
 
 
 def test_end_stop_holds_the_glider(etel):

@@ -8,7 +8,6 @@ import pytest
 
 from motor_drive.core.config import from_dict, load_yaml
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.motors import motor_params
 from motor_drive.core.scenario import config_dir, load_scenario, run_in_process
 from motor_drive.core.standstill.pulse_physics import PulseFrontEnd, PulsePhysicsConfig
 from motor_drive.core.standstill.pulses import PulseTable, atan_angle, table_angle
@@ -17,11 +16,6 @@ from motor_drive.tools.scenarios import resolve_scenario
 from motor_drive.tools.standstill import pulse_scan
 
 HSM = load_yaml(config_dir() / 'motors' / 'sonceboz_6600_20.yaml')
-
-
-@pytest.fixture
-def hsm():
-    return motor_params(HSM['motor'])
 
 
 @pytest.fixture
