@@ -36,6 +36,12 @@
       spring_F0: 0.0
       spring_k: 0.0
       spring_x0: 0.0
+      table_position:
+      - 0.0
+      - 1.0
+      table_force:
+      - 0.0
+      - 0.0
       viscous: 0.0
       coulomb: 0.0
       coulomb_v_eps: 0.001

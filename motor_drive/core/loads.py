@@ -1,9 +1,12 @@
 """
 External load on the axis (force, or torque on a rotary motor): constant, position spring
-(L-E3), viscous, Coulomb, and a load step in time (the DC-motor load of Persson H3).
+(L-E3), a force table F(x) of any shape, viscous, Coulomb, and a load step in time (the
+DC-motor load of Persson H3).
 """
 
+import bisect
 import dataclasses
+import functools
 import math
 
 from motor_drive.core.config import check_fields, spec
@@ -17,8 +20,9 @@ class LoadConfig:
     """
     Load force F_L opposing +x, with the sign of Persson (6.21): m dv/dt = F_em - K_f v - F_L.
 
-    F_L = constant + spring_F0 + spring_k (x - spring_x0) + viscous v + friction(v), with
-    the dry friction (Coulomb, and static above it near rest: a Stribeck curve)
+    F_L = constant + spring_F0 + spring_k (x - spring_x0) + F_table(x) + viscous v
+    + friction(v), with F_table interpolated linearly between the points (table_position,
+    table_force) and held at the end values beyond them, and the dry friction (Coulomb, and static above it near rest: a Stribeck curve)
 
         friction(v) = (coulomb + (static - coulomb) exp(-(v / stribeck_v)^2)) tanh(v / v_eps)
 
@@ -33,6 +37,11 @@ class LoadConfig:
     spring_F0: float = dataclasses.field(default=0.0, metadata=spec('N', ge=-1e4, le=1e4))
     spring_k: float = dataclasses.field(default=0.0, metadata=spec('N/m', ge=-1e6, le=1e6))
     spring_x0: float = dataclasses.field(default=0.0, metadata=spec('m', ge=-100.0, le=100.0))
+    # a zero-force table by default (a ROS parameter needs a non-empty list to have a type)
+    table_position: tuple[float, ...] = dataclasses.field(default=(0.0, 1.0), metadata=spec(
+        'm or rad', ge=-1e4, le=1e4, doc='positions of the force table, increasing'))
+    table_force: tuple[float, ...] = dataclasses.field(default=(0.0, 0.0), metadata=spec(
+        'N or N m', ge=-1e4, le=1e4, doc='load at each table position'))
     viscous: float = dataclasses.field(default=0.0, metadata=spec('N s/m', ge=0.0, le=1e4))
     coulomb: float = dataclasses.field(default=0.0, metadata=spec('N', ge=0.0, le=1e4))
     coulomb_v_eps: float = dataclasses.field(default=1e-3, metadata=spec('m/s', gt=0.0, le=1.0))
@@ -54,6 +63,12 @@ class LoadConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        xs, fs = self.table_position, self.table_force
+        if len(xs) < 2 or len(xs) != len(fs):
+            raise ConfigError(f'load.table_position ({len(xs)} points) and load.table_force '
+                              f'({len(fs)}) must have the same length, at least 2')
+        if any(b <= a for a, b in zip(xs, xs[1:])):
+            raise ConfigError(f'load.table_position = {list(xs)}: must be strictly increasing')
         if self.static and self.static < self.coulomb:
             raise ConfigError(f'load.static = {self.static} is below load.coulomb = '
                               f'{self.coulomb}: breakaway friction is at least the sliding one')
@@ -78,9 +93,26 @@ class LoadConfig:
         f = self.constant + self.viscous * v_p
         if self.spring_F0 or self.spring_k:
             f += self.spring_F0 + self.spring_k * (x_p - self.spring_x0)
+        if self._has_table:
+            f += self.table(x_p)
         if self.coulomb or self.static:
             f += self.dry_friction(v_p)
         return f
+
+    @functools.cached_property
+    def _has_table(self) -> bool:
+        return any(self.table_force)
+
+    def table(self, x_p: float) -> float:
+        """The force table's part at x_p: linear between points, the end values beyond."""
+        xs, fs = self.table_position, self.table_force
+        j = bisect.bisect_right(xs, x_p)
+        if j == 0:
+            return fs[0]
+        if j == len(xs):
+            return fs[-1]
+        w = (x_p - xs[j - 1]) / (xs[j] - xs[j - 1])
+        return fs[j - 1] + w * (fs[j] - fs[j - 1])
 
     def dry_friction(self, v_p: float) -> float:
         """The Coulomb + static part at speed v_p (N or N m, opposing the motion)."""

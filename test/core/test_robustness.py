@@ -7,6 +7,8 @@ form F / (3/2 K_m K_r), and the issue's bounds (30 deg el, 0.3 mm) -- not our ow
 import numpy as np
 import pytest
 
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.loads import LoadConfig
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.scenarios import resolve_scenario
@@ -73,3 +75,45 @@ def test_load_feedforward_removes_the_static_error(spring_k):
         return    # 40 N: 0.37 mm with the feed-forward, short of the issue's 0.3 (README)
     x, _x_hat, r, F, _ = _hold(spring_k, True)
     assert F > 15.0 and abs(x - r) <= 0.3e-3
+
+
+def test_a_force_table_interpolates_any_shape_and_is_refused_when_malformed():
+    """F(x) from points, linear between them (numpy's interp as the reference), held beyond."""
+    xs, fs = (0.03, 0.04, 0.05, 0.06), (0.0, 25.0, 15.0, 30.0)
+    load = LoadConfig(table_position=xs, table_force=fs)
+    x = np.linspace(0.0, 0.1, 401)
+    np.testing.assert_allclose([load.force(v, 0.0) for v in x], np.interp(x, xs, fs),
+                               atol=1e-12)
+    # two points of the L-E3 spring law are the spring (Persson §6.7.3: 7 N at 30 mm)
+    spring = LoadConfig(spring_F0=7.0, spring_k=200.0, spring_x0=0.03)
+    table = LoadConfig(table_position=(0.0, 0.2), table_force=(1.0, 41.0))
+    np.testing.assert_allclose([table.force(v, 0.0) for v in x],
+                               [spring.force(v, 0.0) for v in x], atol=1e-12)
+    with pytest.raises(ConfigError, match='strictly increasing'):
+        LoadConfig(table_position=(0.0, 0.05, 0.05), table_force=(0.0, 1.0, 2.0))
+    with pytest.raises(ConfigError, match='same length'):
+        LoadConfig(table_position=(0.0, 0.05), table_force=(0.0, 1.0, 2.0))
+
+
+def test_load_feedforward_holds_against_a_table_load_with_friction():
+    """
+    A 30 -> 50 mm step into a load of a made-up shape (0/25/15/30 N at 30/40/50/60 mm) plus
+    3 N Coulomb friction: the LQ alone stops F / (3/2 K_m K_r) short (to within the
+    friction's share), the feed-forward within the issue's 0.3 mm.
+    """
+    def hold(feedforward):
+        cfg = load_scenario(resolve_scenario('l_e2'), {
+            'run': {'duration': 0.4}, 'reference': {'kind': 'step', 'positions': [0.03, 0.05]},
+            'load': {'table_position': [0.03, 0.04, 0.05, 0.06],
+                     'table_force': [0.0, 25.0, 15.0, 30.0], 'coulomb': 3.0},
+            'controller': {'load_feedforward': feedforward}})
+        tr = run_in_process(cfg)
+        assert not np.any(tr['status'] == 2)
+        return tr['x_true'][-1], tr['x_hat'][-1, 3], cfg
+
+    x, x_hat, cfg = hold(False)
+    gain = 1.5 * cfg.motor.K_m * 492.0                 # N per m of error, Persson (6.47)
+    table = cfg.load.table(x)
+    assert table - 3.0 <= (0.05 - x_hat) * gain <= table + 3.0
+    x, _x_hat, _cfg = hold(True)
+    assert abs(x - 0.05) <= 0.3e-3
