@@ -31,6 +31,7 @@
       adc_bits: 12
       adc_full_scale: 10.0
       encoder_resolution: 0.0
+      encoder_speed_window: 16
     load:
       constant: 0.0
       spring_F0: 0.0

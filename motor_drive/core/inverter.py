@@ -62,6 +62,10 @@ class CurrentSensorConfig:
     encoder_resolution: float = dataclasses.field(default=10e-6, metadata=spec(
         'm', ge=0.0, le=1e-2, source='Persson §6.2 (LIDA 18C, 10 um)',
         doc='reference encoder resolution; 0 = exact'))
+    encoder_speed_window: int = dataclasses.field(default=16, metadata=spec(
+        'samples', ge=1, le=4096,
+        doc='the encoder speed is the count difference over this many samples (1.28 ms at '
+            '80 us: 7.8 mm/s per 10 um count; a half-window lag)'))
 
     def __post_init__(self) -> None:
         check_fields(self)

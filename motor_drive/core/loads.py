@@ -22,7 +22,8 @@ class LoadConfig:
 
     F_L = constant + spring_F0 + spring_k (x - spring_x0) + F_table(x) + viscous v
     + friction(v), with F_table interpolated linearly between the points (table_position,
-    table_force) and held at the end values beyond them, and the dry friction (Coulomb, and static above it near rest: a Stribeck curve)
+    table_force) and held at the end values beyond them, and the dry friction (Coulomb, and
+    static above it near rest: a Stribeck curve)
 
         friction(v) = (coulomb + (static - coulomb) exp(-(v / stribeck_v)^2)) tanh(v / v_eps)
 

@@ -5,6 +5,7 @@ This is the physics behind ``inverter_sim`` and the in-process runner. It owns t
 state and the measurement noise generator; it knows nothing of the estimator.
 """
 
+import collections
 import dataclasses
 import math
 
@@ -111,6 +112,10 @@ class SimulatedPlant:
         self._inverter_drop = instance.inverter_drop(inverter.u_dc, inverter.T_s)
         self._ripple = instance.ripple_amplitude > 0.0
         self.x = [0.0, 0.0, 0.0, float(x0)]
+        # encoder readings of the last samples, for a speed from counts (as the drive's
+        # encoder interface has it, never the true speed; issue 8)
+        self._encoder = collections.deque([self._encoder_reading()] * (
+            sensor.encoder_speed_window + 1), maxlen=sensor.encoder_speed_window + 1)
         self.k = 0
         self.enabled = True
         self._u_now = (0.0, 0.0)      # held over [k, k+1]
@@ -125,12 +130,12 @@ class SimulatedPlant:
         gain, offset = self.instance.current_gain, self.instance.current_offset
         i_abc = tuple(quantise(g * i + o + float(n), step, fs)
                       for i, g, o, n in zip(i_abc, gain, offset, noise))
-        res = self.sensor.encoder_resolution
-        pos = self.x[3] if res == 0.0 else math.floor(self.x[3] / res) * res
+        enc = self._encoder
+        speed = (enc[-1] - enc[0]) / ((len(enc) - 1) * self.inverter.T_s)
         return MeasurementSample(
             k=self.k, t=self.k * self.inverter.T_s, i_abc=i_abc, i_ab=stator_currents(i_abc),
-            u_ab=self._u_now, u_dc=self.inverter.u_dc, encoder_position=pos,
-            encoder_velocity=self.x[2], output_enabled=self.enabled,
+            u_ab=self._u_now, u_dc=self.inverter.u_dc, encoder_position=enc[-1],
+            encoder_velocity=speed, output_enabled=self.enabled,
             mrps_angle=(self.mrps.read(self.x[3], self.k * self.inverter.T_s)
                         if self.mrps is not None else math.nan))
 
@@ -160,6 +165,11 @@ class SimulatedPlant:
         self._at_rest(f'rotor turning at {self.x[2]:.3f} rad/s: the current pulses need '
                       f'standstill')
         return front_end.measure(self.x[3], phase, sign, u, duration)
+
+    def _encoder_reading(self) -> float:
+        """The position the encoder reports: whole counts of its resolution."""
+        res = self.sensor.encoder_resolution
+        return self.x[3] if res == 0.0 else math.floor(self.x[3] / res) * res
 
     def _at_rest(self, refusal: str) -> None:
         if abs(self.x[2]) > REST_SPEED:
@@ -212,5 +222,6 @@ class SimulatedPlant:
             self.thermal.advance((x[0], x[1]), inv.T_s)
             self.model.set_resistance(self.thermal.R)
         self.x = x
+        self._encoder.append(self._encoder_reading())
         self._u_now = self._u_next
         self.k += 1

@@ -133,6 +133,32 @@ def test_a_coasting_glider_brakes_into_its_shorted_windings(etel):
     assert abs(residual) < 1e-3 * converted
 
 
+def test_the_encoder_speed_comes_from_its_counts(etel):
+    """
+    A viscous coast-down, v = v0 exp(-t/tau), x = x0 + v0 tau (1 - exp(-t/tau)): the encoder
+    speed is the count difference over its window, (x(t) - x(t - W)) / W to within one
+    10 um count per window, not the true speed; at rest it is exactly zero.
+    """
+    mp = etel.scaled(K_m=1e-9)
+    sensor = CurrentSensorConfig(noise_std=0.0, adc_bits=0)       # the 10 um encoder
+    plant = SimulatedPlant(LinearPmsm(mp), InverterConfig(), sensor, LoadConfig(), 0.05,
+                           np.random.default_rng(0))
+    assert plant.measure().encoder_velocity == 0.0
+    plant.x = [0.0, 0.0, 0.5, 0.05]
+    T_s, tau, W = InverterConfig().T_s, mp.m / mp.K_f, sensor.encoder_speed_window
+    x = lambda t: 0.05 + 0.5 * tau * (1.0 - math.exp(-t / tau))            # noqa: E731
+    count = sensor.encoder_resolution
+    for k in range(1, 1001):
+        plant.apply((0.0, 0.0), True)
+        plant.advance()
+        if k > W:
+            t = k * T_s
+            m = plant.measure()
+            mean_speed = (x(t) - x(t - W * T_s)) / (W * T_s)
+            assert abs(m.encoder_velocity - mean_speed) <= count / (W * T_s)
+            assert abs(m.encoder_position - x(t)) <= count
+
+
 def test_end_stop_holds_the_glider(etel):
     """Pushing against x_min leaves the glider at the stop with no negative speed."""
     plant = _plant(etel, x0=0.001)
