@@ -193,6 +193,9 @@ def main(argv=None) -> int:
         if name == 'smam1':
             p.add_argument('--runs', type=int, default=500)
             p.add_argument('--seed', type=int, default=202, help='noise of the validation')
+            p.add_argument('--motors', type=int, nargs='*', default=[8, 9, 10, 11, 12],
+                           help='magnet seeds of other motors the table is evaluated on '
+                                '(beside the calibrated one)')
     sub.add_parser('smam2')
     dca = sub.add_parser('dc-align')
     dca.add_argument('--runs', type=int, default=20)
@@ -232,11 +235,18 @@ def main(argv=None) -> int:
         if args.cmd == 'smam1':
             table = (ReferenceTable.load(args.table, motor) if args.table
                      else stroke_table(args))
-            res = smam1(table, cfg, args.runs, args.seed, args.frequency, args.i_hat)
-            print(f'S-MAM1 ({res["runs"]} runs): mu {res["mu_deg_el"]:.3f}, sigma '
-                  f'{res["sigma_deg_el"]:.2f}, max {res["max_deg_el"]:.2f} deg el; absolute '
-                  f'position right {res["absolute_correct_percent"]:.1f} %; 180 deg el '
-                  f'polarity right {res["polarity_correct_percent"]:.1f} %  ({res["thesis"]})')
+            res = {'calibrated_on_magnets': cfg.magnet_seed, 'motors': {}}
+            for seed in [cfg.magnet_seed, *args.motors]:
+                r = smam1(table, dataclasses.replace(cfg, magnet_seed=seed), args.runs,
+                          args.seed, args.frequency, args.i_hat)
+                own = ' (the calibrated motor)' if seed == cfg.magnet_seed else ''
+                print(f'magnets {seed}{own}: S-MAM1 ({r["runs"]} runs) mu '
+                      f'{r["mu_deg_el"]:.3f}, sigma {r["sigma_deg_el"]:.2f}, max '
+                      f'{r["max_deg_el"]:.2f} deg el; absolute position right '
+                      f'{r["absolute_correct_percent"]:.1f} %; 180 deg el polarity right '
+                      f'{r["polarity_correct_percent"]:.1f} %')
+                res['motors'][seed] = r
+            print(f'thesis: {r["thesis"]}')
         else:
             freqs = [1e3, 10e3, 20e3, 50e3, 100e3, 200e3, 300e3, 350e3, 400e3, 500e3, 600e3]
             res = smam2(cfg, period, freqs, args.i_hat)

@@ -161,6 +161,10 @@ def _startup_run(cfg, i: int, args):
     return read_trace(out / 'bag'), su
 
 
+# magnet seeds of the "other motors" of the start-up sweep (the table's motor has seed 7)
+OTHER_MAGNETS = 1000
+
+
 def startup_draws(seed: int, runs: int, x_min: float, x_max: float) -> list:
     """(start position, noise seed) of each start-up run: ``--seed`` sets both."""
     rng = np.random.default_rng(seed)
@@ -179,7 +183,10 @@ def sweep_startup(args) -> dict:
     for i, (x0, seed) in enumerate(startup_draws(args.seed, args.runs, mp.x_min, mp.x_max)):
         print(f'\r  start-up run {i + 1}/{args.runs}', end='', file=sys.stderr, flush=True)
         run = dataclasses.replace(cfg.run, x0=x0, seed=seed)
-        tr, su = _startup_run(dataclasses.replace(cfg, run=run), i, args)
+        mam = cfg.mam
+        if args.other_motors:        # issue 8: not the magnets the MAM table was made on
+            mam = dataclasses.replace(mam, magnet_seed=OTHER_MAGNETS + i)
+        tr, su = _startup_run(dataclasses.replace(cfg, run=run, mam=mam), i, args)
         # accepted: detection (and homing: the drive is enabled when the scenario starts)
         accepted = su['ok'] and tr is not None and tr.n > 0 and bool(tr['enabled'][0])
         detected += accepted
@@ -206,7 +213,11 @@ def sweep_startup(args) -> dict:
                           'reason': 'lock lost' if s['lock_lost'] else 'output off'})
     print(file=sys.stderr)
     how = f'{args.method}{" + homing" if homing else ""}'
+    if args.other_motors:
+        how += f', magnets {OTHER_MAGNETS}..{OTHER_MAGNETS + args.runs - 1}'
     res = {'method': args.method, 'homing': homing, 'runs': args.runs,
+           'magnets': 'one other motor per run' if args.other_motors
+           else f'the calibrated motor ({cfg.mam.magnet_seed})',
            'shape': ('graph, composed' if args.composed else 'graph') if args.graph
            else 'in-process',
            'success_percent': 100.0 * ok / args.runs,
@@ -409,6 +420,9 @@ def main(argv=None) -> int:
     st.add_argument('--no-homing', action='store_true',
                     help='detection alone: no homing to the lower end stop (the pole pair '
                          'is the table\'s guess)')
+    st.add_argument('--other-motors', action='store_true',
+                    help='each run on a motor with other magnets than the MAM table was '
+                         'calibrated on (its own magnet-irregularity seed)')
     st.add_argument('--graph', action='store_true',
                     help='run each start-up through the ROS 2 graph (motor_drive_suite)')
     st.add_argument('--composed', action='store_true', help='with --graph: one process')

@@ -107,6 +107,21 @@ def test_s_mam1_accuracy_and_polarity(table):
     assert r['polarity_correct_percent'] >= 99.0
 
 
+def test_the_table_on_another_motor_keeps_the_angle_but_not_the_pole_pair(table):
+    """
+    No circular calibration (issue 8): the table of magnets 7 on a motor with other magnets.
+    The angle stays well inside what the EKF captures (Persson §6.6.3: +-75 deg el) and the
+    polarity stays right, so start-up with homing works; the pole pair came from the own
+    magnets' irregularity, and is found no better than by chance (~1 in 3 periods here).
+    """
+    _motor, _period, cfg = load_motor()
+    r = smam1(table, dataclasses.replace(cfg, magnet_seed=8), runs=200, seed=7,
+              frequency=F0, i_hat=I_HAT)
+    assert r['max_deg_el'] < 20.0
+    assert r['polarity_correct_percent'] >= 99.0
+    assert r['absolute_correct_percent'] < 50.0
+
+
 def test_table_round_trip_and_bad_files(table, tmp_path):
     path = tmp_path / 't.csv'
     table.save(path)

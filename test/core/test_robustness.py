@@ -102,11 +102,8 @@ def test_load_feedforward_holds_against_a_table_load_with_friction():
     friction's share), the feed-forward within the issue's 0.3 mm.
     """
     def hold(feedforward):
-        cfg = load_scenario(resolve_scenario('l_e2'), {
-            'run': {'duration': 0.4}, 'reference': {'kind': 'step', 'positions': [0.03, 0.05]},
-            'load': {'table_position': [0.03, 0.04, 0.05, 0.06],
-                     'table_force': [0.0, 25.0, 15.0, 30.0], 'coulomb': 3.0},
-            'controller': {'load_feedforward': feedforward}})
+        cfg = load_scenario(resolve_scenario('l_table_load'),
+                            {'controller': {'load_feedforward': feedforward}})
         tr = run_in_process(cfg)
         assert not np.any(tr['status'] == 2)
         return tr['x_true'][-1], tr['x_hat'][-1, 3], cfg
