@@ -1,0 +1,19 @@
+# Beyond the thesis (issue 8): a 30 -> 50 mm step against a spring that pushes 20 N at
+# 50 mm, then 1.9 s of holding with the EKF's load estimate fed forward. At rest the EMF
+# carries no position (Persson §4.10), so the sensorless estimate drifts while it holds.
+motor_file: etel_ild06_030.yaml
+run:
+  name: L-hold-load
+  description: sensorless step 30 -> 50 mm against a 20 N spring, held 1.9 s
+  duration: 2.0
+  seed: 2
+  x0: 0.03
+reference:
+  kind: step
+  positions: [0.03, 0.05]
+load:
+  spring_k: 1000.0
+  spring_x0: 0.03
+controller:
+  i_max: 4.0
+  load_feedforward: true
