@@ -20,19 +20,24 @@ def _g(x, mp):
     return (np.array(predict_state(x, (0.0, 0.0), mp, 1.0)) - np.asarray(x))
 
 
+def _central_differences(f, x, rel: float = 1e-7) -> np.ndarray:
+    """The Jacobian of f at x by central differences, steps relative to |x_j| (at least 1)."""
+    columns = []
+    for j in range(len(x)):
+        e = np.zeros(len(x))
+        e[j] = rel * max(1.0, abs(x[j]))
+        columns.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * e[j]))
+    return np.array(columns).T
+
+
 def test_jacobian_equals_central_differences(etel, rng):
     """The analytic grad g of (6.15) (with sin(p x_p), erratum) matches numerics."""
     for _ in range(20):
         x = np.array([*rng.normal(size=2), rng.uniform(-2, 2), rng.uniform(0, 0.2),
                       rng.normal() * 5])
-        J = np.array(jacobian(x, etel))
-        num = np.zeros((5, 5))
-        for j in range(5):
-            h = 1e-7 * max(1.0, abs(x[j]))
-            e = np.zeros(5)
-            e[j] = h
-            num[:, j] = (_g(x + e, etel) - _g(x - e, etel)) / (2 * h)
-        np.testing.assert_allclose(J, num, rtol=1e-5, atol=1e-3)
+        np.testing.assert_allclose(jacobian(x, etel),
+                                   _central_differences(lambda y: _g(y, etel), x),
+                                   rtol=1e-5, atol=1e-3)
 
 
 def _reference_ekf(mp, cfg):
@@ -47,13 +52,7 @@ def _reference_ekf(mp, cfg):
         return np.append(x[:4] + T_S * np.array(motor.derivatives(x[:4], u, x[4])), x[4])
 
     def jacobian_of_step(x, u):
-        F = np.empty((5, 5))
-        for j in range(5):
-            h = 1e-6 * max(1.0, abs(x[j]))
-            e = np.zeros(5)
-            e[j] = h
-            F[:, j] = (step(x + e, u) - step(x - e, u)) / (2 * h)
-        return F
+        return _central_differences(lambda y: step(y, u), x, 1e-6)
 
     kf = ExtendedKalmanFilter(dim_x=5, dim_z=2)
     kf.x = np.array([0.0, 0.0, 0.0, 0.05, 0.0])
@@ -150,13 +149,7 @@ def test_zoh_transition_is_the_jacobian_of_the_zoh_prediction(etel, rng):
         x = np.array([*rng.normal(size=2), rng.uniform(-2, 2), rng.uniform(0, 0.2), 3.0])
         u = tuple(rng.normal(size=2) * 10)
         A = np.array(transition(x, etel, T_S, zoh=True))
-        num = np.zeros((5, 5))
-        for j in range(5):
-            h = 1e-7 * max(1.0, abs(x[j]))
-            e = np.zeros(5)
-            e[j] = h
-            num[:, j] = (np.array(predict_state(x + e, u, etel, T_S, True))
-                         - np.array(predict_state(x - e, u, etel, T_S, True))) / (2 * h)
+        num = _central_differences(lambda y: predict_state(y, u, etel, T_S, True), x)
         np.testing.assert_allclose(A, num, rtol=1e-5, atol=1e-6)
 
 
