@@ -13,6 +13,22 @@ motor:
   J: 3.0e-5        # kg m^2 (which test configuration is not stated)
   pole_pairs: 50
 
+# The drive Persson runs this motor with, the default of every scenario on it (a scenario
+# overrides single values).
+inverter:
+  T_s: 40.0e-6     # s, 25 kHz (§7.2)
+  u_dc: 40.0       # V, two H-bridges
+ekf:
+  # Persson §7.4.2, hand-tuned from reasoning: (i_a, i_b, Omega, theta_m, tau_L) and R2
+  R1: [15.0, 15.0, 1.0e-4, 1.0e-5, 1.0e-6]
+  R2: [0.05, 0.05]
+monitor:
+  v_max: 500.0             # rad/s (4800 rpm): beyond it the estimate is not physical
+  observable_speed: 3.0    # rad/s (30 rpm, the thesis's low-speed limit, §7.7)
+  # the H3 load step lifts the filtered innovation to 0.54 A while the estimate rides it
+  # out (0.07 A in H1/H2); the linear motor's 0.5 A would declare a loss there
+  innovation_max: 1.0
+
 # The winding under large current pulses (Persson §5.3; core/standstill/pulse_physics.py).
 # Not in the thesis: an assumed saturation model fitted to Figs 5.4-5.5. spread_seed is the
 # manufactured motor: the pulse table (config/pulses/) was calibrated on motor 1; the

@@ -14,3 +14,12 @@ motor:
   cogging_phase: 0.0
   J: 5.0e-5        # kg m^2, motor + couplings + brake digest §1.8 [A]
   pole_pairs: 50   # Zhou §5.6.2
+
+# The drive of Zhou's rig, the default of every scenario on this motor.
+inverter:
+  T_s: 50.0e-6     # s, 20 kHz (Zhou Table 3.1)
+  u_dc: 24.0       # V, assumed (digest §1.8)
+monitor:
+  v_max: 500.0             # rad/s: beyond it the estimate is not physical
+  observable_speed: 3.0    # rad/s
+  innovation_max: 1.0      # A (as the Sonceboz stepper: config/motors/sonceboz_6600_20.yaml)

@@ -11,15 +11,7 @@ run:
   duration: 10.0
   seed: 75
   x0: 0.0
-inverter: {T_s: 40.0e-6, u_dc: 40.0}
 sensor: {encoder_resolution: 0.0}
-ekf:
-  R1: [15.0, 15.0, 1.0e-4, 1.0e-5, 1.0e-6]     # Persson §7.4.2
-  R2: [0.05, 0.05]
-monitor:
-  v_max: 500.0               # rad/s (4800 rpm): beyond it the estimate is not physical
-  observable_speed: 3.0      # rad/s (30 rpm, the thesis's low-speed limit, §7.7)
-  innovation_max: 1.0        # A (see h1.yaml)
 plant: {m: 0.25}             # configuration (b): J/4 ...
 model_error: {m: 0.25}       # ... and the drive knows it
 controller: {design: pi_speed, i_max: 4.0}

@@ -12,12 +12,7 @@ run:
   x0: 0.0
   upset_at: 0.15
   upset_angle: 180.0
-inverter: {T_s: 40.0e-6, u_dc: 40.0}
 sensor: {encoder_resolution: 0.0}
-ekf:
-  R1: [15.0, 15.0, 1.0e-4, 1.0e-5, 1.0e-6]     # Persson §7.4.2
-  R2: [0.05, 0.05]
-monitor: {v_max: 500.0, observable_speed: 3.0, innovation_max: 1.0}
 controller: {design: pi_speed, i_max: 4.0}
 reference:
   kind: step

@@ -11,7 +11,6 @@ run:
   duration: 6.5
   seed: 81
   x0: 0.0
-inverter: {T_s: 50.0e-6, u_dc: 24.0}          # Zhou Table 3.1; bus assumed (digest §1.8)
 sensor:
   noise_std: 0.005                             # A (digest §8.3)
   encoder_resolution: 1.5707963e-4             # rad: 40 000 counts per revolution
@@ -19,7 +18,6 @@ model_error: {K_C: 0.0}                        # the drive does not model the de
 ekf:
   R1: [15.0, 15.0, 1.0e-4, 1.0e-5, 1.0e-6]     # Persson §7.4.2
   R2: [0.05, 0.05]
-monitor: {v_max: 500.0, observable_speed: 3.0, innovation_max: 1.0}
 position_sensor: {source: encoder, std: 0.003}
 controller:
   design: pid_position

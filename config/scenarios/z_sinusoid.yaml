@@ -12,7 +12,6 @@ run:
   duration: 1.9              # three periods of 0.63 s
   seed: 91
   x0: 0.0
-inverter: {T_s: 50.0e-6, u_dc: 24.0}          # Zhou Table 3.1; bus assumed (digest §1.8)
 sensor:
   noise_std: 0.005                             # A (digest §8.3)
   encoder_resolution: 1.5707963e-4             # rad: 40 000 counts per revolution
@@ -36,7 +35,6 @@ ekf:
   model: dq_decoupled
   R1: [1.0, 1.0, 0.1, 1.0e-6, 1.0e-4]
   R2: [0.1, 0.1]
-monitor: {v_max: 500.0, observable_speed: 3.0, innovation_max: 1.0}
 mrps:
   enabled: true
 position_sensor:

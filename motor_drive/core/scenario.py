@@ -212,8 +212,9 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
     """
     Load a scenario YAML (with its ``motor_file``) into a validated DriveConfig.
 
-    Precedence: defaults < plant profile < the scenario file < ``overrides`` (whose keys may
-    be dotted within a section, as ``--set plant.thermal.enabled=true`` gives them).
+    Precedence: defaults < the motor file's sections < plant profile < the scenario file <
+    ``overrides`` (whose keys may be dotted within a section, as ``--set
+    plant.thermal.enabled=true`` gives them).
     """
     path = pathlib.Path(path)
     data = load_yaml(path)
@@ -223,10 +224,11 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
         motor = load_yaml(motor_path)
         if 'motor' not in motor:
             raise ConfigError(f'{motor_path}: expected a top-level "motor" mapping')
-        data['motor'] = {**motor['motor'], **data.get('motor', {})}
-        for section in ('mam', 'pulses'):         # the motor's standstill front ends
-            if section in motor:
-                data[section] = {**motor[section], **data.get(section, {})}
+        # every other section of the motor file is this motor's default for it: its
+        # standstill front ends (mam, pulses) and the drive the thesis runs it with
+        # (inverter, ekf, monitor); the scenario's values override single keys
+        for section, values in motor.items():
+            data[section] = {**values, **data.get(section, {})}
     # the profile sits under the scenario (which may override single values of it)
     data = merge(load_profile(profile, data.get('motor', {}).get('kind', 'linear_pmsm')), data)
     for key, value in (overrides or {}).items():

@@ -10,6 +10,7 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.motors import motor_params
 from motor_drive.core.motors.hybrid_stepper import HybridStepperParams
 from motor_drive.core.motors.stator_frame import derivatives
+from motor_drive.core.scenario import load_scenario, run_in_process
 
 
 # Persson §7.4.2: hand-tuned R1 over (i_a, i_b, Omega, theta_m, tau_L) and R2
@@ -237,3 +238,20 @@ def test_a_lost_lock_is_redetected_by_pulses_and_the_speed_comes_back():
     assert attempts[-1][1].ok and all('turning' in r.reason for _k, r in attempts[:-1])
     assert trace['enabled'][-1] == 1 and trace['status'][-1] == 1
     assert trace['v_true'][-1] * 60 / (2 * math.pi) == pytest.approx(1000.0, abs=20.0)
+
+
+def test_a_scenario_that_names_only_the_motor_gets_the_motors_drive(tmp_path):
+    """
+    The motor file carries the drive the thesis runs it with (25 kHz, 40 V, the EKF of
+    §7.4.2, a monitor in rad/s): a bare scenario on the stepper reaches 1000 rpm without a
+    false loss. With the linear motor's monitor (v_max 4 m/s read as 4 rad/s = 38 rpm) it
+    would be declared lost on the way.
+    """
+    path = tmp_path / 'bare.yaml'
+    path.write_text('motor_file: sonceboz_6600_20.yaml\n'
+                    'run: {name: bare, duration: 0.06, seed: 3, x0: 0.0}\n'
+                    'controller: {design: pi_speed, i_max: 4.0}\n'
+                    'reference: {kind: step, positions: [0.0, 104.72], t_start: 0.0}\n')
+    tr = run_in_process(load_scenario(path))
+    assert not np.any(tr['status'] == 2)
+    assert tr['v_true'].max() > 0.9 * 104.72
