@@ -12,6 +12,8 @@ motor_drive_zhou: Zhou 2018's Table 5.1 on the simulated rig, with the thesis be
           the estimated torque at 100 rpm (Fig. 5.20).
   calibrate  the grid search of row 1 (bandwidth, friction, detent) against the thesis.
   filter  the grid of the Q entries Zhou does not give (speed, angle, load) by speed error.
+  sources  the sinusoid on row 7's design with each angle source (encoder, MRPS through
+          LRHC with 10 / 2 / 0 harmonics, back-EMF, fused, raw).
 """
 
 import argparse
@@ -324,6 +326,29 @@ def findings(scenario: str, out: pathlib.Path) -> int:
     return 0
 
 
+# the angle sources of the position loop (issue 10 §1), each on row 7's design
+ANGLE_SOURCES = (
+    ('encoder', {'source': 'encoder'}),
+    ('MRPS + LRHC (10 harmonics)', {'source': 'mrps_lrhc'}),
+    ('MRPS + LRHC, 2 harmonics', {'source': 'mrps_lrhc', 'lrhc_order': 2}),
+    ('MRPS aligned, uncompensated', {'source': 'mrps_lrhc', 'lrhc_order': 0}),
+    ('back-EMF (MRPS + LRHC below 4 rad/s)', {'source': 'back_emf'}),
+    ('MRPS + LRHC fused with back-EMF', {'source': 'mrps_lrhc+back_emf'}),
+    ('MRPS raw (its 5 deg offset)', {'source': 'mrps'}),
+)
+
+
+def sources(scenario: str) -> int:
+    """The sinusoid on row 7's design (iii) + FC with each angle source."""
+    print(f'{scenario} sinusoid, design (iii) + FC, p-p position error against the encoder '
+          f'(deg mech, running part):')
+    for label, sensor in ANGLE_SOURCES:
+        r = run_cell(scenario, ROWS[6], 'sinusoid', extra={'position_sensor': sensor})
+        fate = '' if r['completed'] else '  (the drive stopped: output off)'
+        print(f'  {label:40} {r["pp_running_deg_mech"]:8.3f}{fate}')
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -343,8 +368,12 @@ def main(argv=None) -> int:
     fnd = sub.add_parser('findings', help='the fusion experiment and the detent')
     fnd.add_argument('--scenario', default='z_sinusoid')
     fnd.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/zhou'))
+    src = sub.add_parser('sources', help='the sinusoid with each angle source')
+    src.add_argument('--scenario', default='z_sinusoid')
     args = ap.parse_args(argv)
     try:
+        if args.cmd == 'sources':
+            return sources(args.scenario)
         if args.cmd == 'findings':
             return findings(args.scenario, args.out)
         if args.cmd == 'filter':

@@ -204,3 +204,25 @@ def test_mrps_through_lrhc_positions_within_a_tenth_of_a_degree_of_the_encoder()
                    extra={'position_sensor': {'source': 'mrps'}, 'run': {'duration': 0.3}})
     # the raw sensor: its 5 deg offset is 250 deg el in the Park transform
     assert not raw['completed'] or raw['pp_deg_mech'] > 10 * encoder['pp_running_deg_mech']
+
+
+def test_every_angle_source_closes_the_loop_as_its_sensor_error_predicts():
+    """
+    Row 7's design on the sinusoid with each angle source: the back-EMF angle (the MRPS +
+    LRHC below its cut-off) and its fusion with the MRPS keep the encoder's figure (within
+    0.1 deg); the MRPS aligned but uncompensated (LRHC bias only) adds the sensor's harmonic
+    error (orders 1, 2, 4: 0.35, 0.25, 0.15 deg mech, digest §8.3), and each harmonic the
+    fit removes brings it closer (orders 0 > 2 > 10).
+    """
+    def pp(**sensor):
+        r = run_cell('z_sinusoid', ROWS[6], 'sinusoid', extra={'position_sensor': sensor})
+        assert r['completed']
+        return r['pp_running_deg_mech']
+
+    encoder = pp(source='encoder')
+    for source in ('back_emf', 'mrps_lrhc+back_emf'):
+        assert abs(pp(source=source) - encoder) <= 0.1
+    by_order = [pp(source='mrps_lrhc', lrhc_order=n) for n in (0, 2, 10)]
+    assert by_order[0] > encoder + 0.5
+    assert by_order[0] > by_order[1] > by_order[2]
+    assert abs(by_order[2] - encoder) <= 0.1
