@@ -71,6 +71,7 @@
       estimate_resistance: false
       resistance_std: 3.0
       resistance_walk: 150.0
+      resistance_walk_homing: 150.0
       inverter_drop: 0.0
       inverter_fade: 0.1
     monitor:
@@ -173,6 +174,7 @@
       homing_speed: 0.2
       homing_current: 1.5
       homing_timeout: 4.0
+      homing_hold: 0.0
       redetect: false
       redetect_attempts: 5
       pulse_estimate: table

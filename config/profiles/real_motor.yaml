@@ -29,6 +29,12 @@ linear_pmsm:
   ekf:
     estimate_resistance: true
     inverter_drop: 1.6       # V per leg
+    # homing with the resistance state: a 50 ms hold on the d-axis current first (R i_d is
+    # apart from the EMF, R converges), then a slow walk until the homing shift (at the
+    # stall R i_q and the EMF lie on one axis); afterwards the fast walk again
+    resistance_walk_homing: 1.0
+  startup:
+    homing_hold: 0.05
 
 # One Sonceboz 6600-20 against Table 7.1 (issue 9: the plant richer than the EKF's model).
 hybrid_stepper:

@@ -77,6 +77,7 @@ class DriveEstimator:
         self.upset = None     # (sample k, dx in m): displace the estimate there (tests)
         self.sensor = sensor  # a position sensor (Zhou), or None: sensorless
         self._sensor_seen = False
+        self._walk = ekf.resistance_walk      # the resistance state's walk in the EKF's Q
 
     def shift(self, dx: float) -> None:
         """Apply the homing correction: dx whole pole periods (m); then check the travel."""
@@ -124,6 +125,13 @@ class DriveEstimator:
 
     def predict(self, meas: MeasurementSample) -> None:
         """Time update to k+1 with the voltage the inverter holds over [k, k+1]."""
+        cfg = self.ekf.cfg
+        if cfg.estimate_resistance:
+            # issue 8: slower while homing, where the stall puts R i_q on the EMF's axis
+            walk = cfg.resistance_walk_homing if self.homing_pending else cfg.resistance_walk
+            if walk != self._walk:
+                self.ekf.set_resistance_walk(walk)
+                self._walk = walk
         self.ekf.predict(self.applied_voltage(meas))
 
     def _sensor_reading(self, meas: MeasurementSample) -> float:

@@ -68,6 +68,10 @@ class EkfConfig:
         'R also takes up the part of the bridge loss the drive\'s model misses, which turns '
         'with every current sign (at 30 or 60, L-E2 on the real motor with a drive model of '
         'R x 0.1 loses the lock)'))
+    resistance_walk_homing: float = dataclasses.field(default=150.0, metadata=spec(
+        'ohm/sqrt(s)', ge=0.0, le=1e3, doc='random walk of R while homing (until the homing '
+        'shift), the default as resistance_walk\'s: at the stall R i_q and the EMF lie on one '
+        'axis, and a fast walk lets R trade against the speed there'))
     inverter_drop: float = dataclasses.field(default=0.0, metadata=spec(
         'V', ge=0.0, le=100.0, doc='beyond the thesis: the per-leg voltage the drive expects '
         'to lose to its own dead time and device drop (u_dc t_d / T_s + V_device); the EKF '
@@ -278,6 +282,10 @@ class FilterpyEkf(_EkfBase):
         K = P[:, 3] / (P[3, 3] + variance)
         self.kf.x = self.kf.x + K * (z - self.kf.x[3])
         self.kf.P = P - np.outer(K, P[3, :])
+
+    def set_resistance_walk(self, walk: float) -> None:
+        """Set the random walk of the resistance state (ohm/sqrt(s)) from the next sample."""
+        self.kf.Q[5, 5] = walk ** 2 * self.T_s
 
     def predict(self, u_ab) -> None:
         """Time update to the next sample with the voltage applied over it (V)."""

@@ -6,7 +6,9 @@ end stop is an index (Persson §4.9 asks for one): drive towards it at ``homing_
 ``homing_current``, detect the stall (the position estimate moved less than 40 um in the
 last 20 ms, i.e. a mean speed below 2 mm/s, while the reference is beyond the stop), then
 shift the estimate by the whole periods that put it on x_min. A whole-period shift leaves
-theta_e, and so the EKF's dynamics, unchanged.
+theta_e, and so the EKF's dynamics, unchanged. With ``homing_hold`` the move starts after a
+hold in place on the d-axis locking current (6.46): an EKF resistance state converges while
+R i_d and the EMF (on q) are apart, before the stall puts R i_q on the EMF's axis.
 
 ``Homing.step`` runs one sample; the drive controller owns it (DriveController), so the
 in-process runner and the position_controller node home the same way.
@@ -49,6 +51,7 @@ class Homing:
         self.T_s = T_s
         self.n_still = int(round(STALL_TIME / T_s))
         self.n_max = int(round(startup.homing_timeout / T_s))
+        self.n_hold = int(round(startup.homing_hold / T_s))
         self.x_ref = None
         self.window = collections.deque(maxlen=self.n_still + 1)   # x_hat while pushing
         self.samples = 0
@@ -62,6 +65,8 @@ class Homing:
         self.samples += 1
         if self.x_ref is None:
             self.x_ref = x_hat
+        if self.samples <= self.n_hold:       # r = the held position: i_q ~ 0, i_d locking
+            return self.core.step(i_ab, theta_e, v_hat, x_hat, self.x_ref)
         # the reference runs ahead at homing_speed, at most LEAD_MAX beyond the estimate
         self.x_ref = max(self.x_ref - self.cfg.homing_speed * self.T_s, x_hat - LEAD_MAX)
         out = self.core.step(i_ab, theta_e, v_hat, x_hat, self.x_ref)

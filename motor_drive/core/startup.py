@@ -53,6 +53,10 @@ class StartupConfig:
     homing_current: float = dataclasses.field(default=1.5, metadata=spec(
         'A', gt=0.0, le=100.0, doc='current limit while homing (pushes on the stop)'))
     homing_timeout: float = dataclasses.field(default=4.0, metadata=spec('s', gt=0.0, le=600.0))
+    homing_hold: float = dataclasses.field(default=0.0, metadata=spec(
+        's', ge=0.0, le=10.0, doc='before the homing move, hold in place on the d-axis '
+        'locking current: no force, so a resistance state sees R i_d apart from the EMF '
+        '(beyond the thesis; issue 8)'))
     redetect: bool = dataclasses.field(default=False, metadata=spec(
         doc='a lost lock triggers a new detection once the glider is at rest (then homing '
             'again if configured) and the drive resumes'))

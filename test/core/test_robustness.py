@@ -114,3 +114,22 @@ def test_load_feedforward_holds_against_a_table_load_with_friction():
     assert table - 3.0 <= (0.05 - x_hat) * gain <= table + 3.0
     x, _x_hat, _cfg = hold(True)
     assert abs(x - 0.05) <= 0.3e-3
+
+
+@pytest.mark.parametrize('hold_and_slow_walk', [True, False])
+def test_homing_with_the_resistance_state_on_the_real_motor(hold_and_slow_walk):
+    """
+    MAM + homing + L-E2 on the real motor with the R-state EKF. With the profile's 50 ms
+    d-axis hold and slow R walk while homing, correct motion (thesis L-E2: <= 1 mm); with
+    neither, R trades against the speed at the stall and the angle is lost.
+    """
+    over = {} if hold_and_slow_walk else {'startup': {'homing_hold': 0.0},
+                                          'ekf': {'resistance_walk_homing': 150.0}}
+    cfg = load_scenario(resolve_scenario('l_e2_startup'), over or None, profile='real_motor')
+    tr = run_in_process(cfg)
+    lost = bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
+    if hold_and_slow_walk:
+        assert tr.startup.ok and not lost
+        assert abs(tr['x_true'][-1] - tr['x_ref'][-1]) <= 1e-3
+    else:
+        assert lost
