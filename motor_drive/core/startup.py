@@ -165,6 +165,9 @@ def detect(cfg: StartupConfig, plant, model, mam_cfg: MamPhysicsConfig = None,
     Run the configured detection on ``plant``; a MAM reading of a moving glider is refused
     by the plant's front end (ConfigError), as inverter_sim's ~/mam_measure refuses it.
     """
+    # the detector claims the command authority first, and a claim cuts the output
+    # (inverter_sim's set_owner): the drive's first sample after it sees the output off
+    plant.apply((0.0, 0.0), False)
     if cfg.method == 'mam':
         if mam_cfg is None or table is None:
             raise ConfigError('MAM start-up needs the motor\'s "mam" section and a table')
