@@ -53,9 +53,12 @@ def test_a_trapezoid_on_joint_commands_reaches_the_drive_and_tracks_as_direct(tm
     assert via['final_deg'] < 0.1 and direct['final_deg'] < 0.1
     # the bus and the ROS hop delay the move by a few 1 ms cycles, they cannot advance it
     assert direct['lag_cycles'] <= via['lag_cycles'] <= direct['lag_cycles'] + 5
-    # and a delay of d cycles at 5 rad/s adds at most 5 * d * 1 ms to the error
-    extra = math.degrees(5.0 * (via['lag_cycles'] - direct['lag_cycles'] + 1) * 1e-3)
-    assert via['max_deg'] <= direct['max_deg'] + extra
+    # and a delay of d cycles at 5 rad/s adds at most 5 * d * 1 ms to the error; the commands
+    # come at 100 Hz and asynchronously to the bus (as from a ros2_control loop), so a loaded
+    # machine delivers one up to a command period (10 cycles) later than the mean lag (a busy
+    # fresh clone measured 2.74 deg against 1.42 + 0.86 for the mean lag alone)
+    late = via['lag_cycles'] - direct['lag_cycles'] + 1 + 10
+    assert via['max_deg'] <= direct['max_deg'] + math.degrees(5.0 * late * 1e-3)
     assert (tmp_path / 'bag' / 'metadata.yaml').exists() and (tmp_path / 'can.blf').exists()
 
 
