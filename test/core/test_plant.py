@@ -4,12 +4,11 @@ import math
 
 import numpy as np
 
-from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig
+from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig, phase_currents
 from motor_drive.core.motors.linear_pmsm import LinearPmsm
 from motor_drive.core.motors.hybrid_stepper import HybridStepper
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.plant import SimulatedPlant
-from motor_drive.core.transforms import inverse_clarke
 
 from conftest import EXACT
 
@@ -51,11 +50,6 @@ def test_pure_viscous_coast_down(etel):
     np.testing.assert_allclose(plant.x[2], 0.5 * math.exp(-mp.K_f * t / mp.m), rtol=1e-7)
 
 
-def _phase_values(ab: tuple, phases: int) -> tuple:
-    """Winding quantities: the three phases of a star winding, or the HSM's two."""
-    return inverse_clarke(*ab) if phases == 3 else ab
-
-
 def _energy_balance(mp, model, load, x0, u_q, potential=lambda x_p: 0.0, v0=0.0):
     """
     Run 50 ms at T_s = 5 us with u_q commutated on the true angle (sign flipped every 5 ms)
@@ -71,13 +65,13 @@ def _energy_balance(mp, model, load, x0, u_q, potential=lambda x_p: 0.0, v0=0.0)
     ph = mp.phases
 
     def magnetic(x):
-        return 0.5 * mp.L * sum(v * v for v in _phase_values((x[0], x[1]), ph))
+        return 0.5 * mp.L * sum(v * v for v in phase_currents(x[0], x[1], ph))
 
     def mechanical(x):
         return 0.5 * mp.inertia * x[2] ** 2 + potential(x[3])
 
     def rates(x, u):       # power in, copper loss, friction loss
-        i = _phase_values((x[0], x[1]), ph)
+        i = phase_currents(x[0], x[1], ph)
         return (sum(a * b for a, b in zip(u, i)), mp.R * sum(v * v for v in i),
                 mp.K_f * x[2] ** 2)
 
@@ -88,7 +82,7 @@ def _energy_balance(mp, model, load, x0, u_q, potential=lambda x_p: 0.0, v0=0.0)
         theta = mp.p * plant.x[3]
         sign = 1.0 if (k // 1000) % 2 == 0 else -1.0
         plant.apply((-sign * u_q * math.sin(theta), sign * u_q * math.cos(theta)), True)
-        u = _phase_values(plant.measure().u_ab, ph)     # held over [k, k+1]
+        u = phase_currents(*plant.measure().u_ab, ph)     # held over [k, k+1]
         before = plant.x
         plant.advance()
         assert mp.x_min < plant.x[3] < mp.x_max        # an end stop would absorb energy
