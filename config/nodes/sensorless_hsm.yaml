@@ -170,6 +170,7 @@
       min_polarity_margin: 1.5
       max_spread_deg: 15.0
       mam_seed: 0
+      current_calibration: 0.0
       homing: false
       homing_speed: 0.2
       homing_current: 1.5

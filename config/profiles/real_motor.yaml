@@ -35,6 +35,9 @@ linear_pmsm:
     resistance_walk_homing: 1.0
   startup:
     homing_hold: 0.05
+    # the drive measures its current sensors' offsets with the output off first: without
+    # it the offsets above creep the angle at the homing stall when R is high (README)
+    current_calibration: 0.02
 
 # One Sonceboz 6600-20 against Table 7.1 (issue 9: the plant richer than the EKF's model).
 hybrid_stepper:

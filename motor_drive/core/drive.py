@@ -15,6 +15,7 @@ from motor_drive.core.control.position import ControllerConfig, PositionControll
 from motor_drive.core.control.speed import SpeedController
 from motor_drive.core.ekf import EkfConfig, make_ekf
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.estimation.current_offsets import CurrentOffsets
 from motor_drive.core.estimation.position_sensor import PositionSensor
 from motor_drive.core.homing import Homing
 from motor_drive.core.inverter import inverter_voltage_error, phase_currents
@@ -69,8 +70,10 @@ class DriveEstimator:
 
     def __init__(self, model: MotorParams, ekf: EkfConfig, monitor: LockMonitorConfig,
                  T_s: float, x0: float, x0_std: float = 0.0, homing: bool = False,
-                 sensor: PositionSensor = None) -> None:
+                 sensor: PositionSensor = None, calibration_samples: int = 0) -> None:
         self.model = model
+        # the same first samples as the controller's (it holds the output off for them)
+        self.offsets = CurrentOffsets(calibration_samples)
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
         self.homing_pending = homing
@@ -146,6 +149,7 @@ class DriveEstimator:
 
     def update(self, meas: MeasurementSample) -> EstimateSample:
         """Measurement update of sample k and lock check; return the posterior."""
+        meas = self.offsets.correct(meas)
         if self.upset is not None and meas.k == self.upset[0]:
             self.ekf.shift_position(self.upset[1])
         z = self._sensor_reading(meas)
@@ -171,12 +175,16 @@ class DriveController:
     position (or, with the speed design, speed) reference at scenario time t, given the
     position estimate x. With encoder feedback (sensored runs, L-S1)
     ``est`` may be None. With ``homing`` (a StartupConfig) the first samples home the
-    axis (core.homing); the scenario's time starts at the sample after.
+    axis (core.homing); the scenario's time starts at the sample after. With
+    ``calibration_samples`` the output stays off for the first samples, in which the current
+    sensors' offsets are measured (core.estimation.current_offsets).
     """
 
     def __init__(self, model: MotorParams, cfg: ControllerConfig, T_s: float,
-                 u_max: float, homing=None, resume: bool = False) -> None:
+                 u_max: float, homing=None, resume: bool = False,
+                 calibration_samples: int = 0) -> None:
         self.model = model
+        self.offsets = CurrentOffsets(calibration_samples)
         self.cfg = cfg
         if cfg.design == 'pi_speed':      # Persson §7.5: the reference is a speed
             self.core = SpeedController(model, cfg.speed, cfg.i_max, T_s, u_max)
@@ -231,6 +239,8 @@ class DriveController:
 
     def step(self, meas: MeasurementSample, est, reference) -> CommandSample:
         """Return the voltage command of sample k."""
+        calibrating = self.offsets.calibrating
+        meas = self.offsets.correct(meas)
         load = 0.0
         if self.cfg.feedback == 'encoder':
             x_p, v_p = meas.encoder_position, meas.encoder_velocity
@@ -244,6 +254,8 @@ class DriveController:
             if self.cfg.feedback == 'sensor':    # Zhou: the sensor's angle, the EKF's speed
                 x_p = est.sensor_position
                 theta = self.model.p * x_p if math.isfinite(x_p) else 0.0
+        if calibrating:
+            return dataclasses.replace(self.disabled(meas.k), start_up=True)
         if self.homing_active:
             return self._home(meas, theta, v_p, x_p)
         if self.t0 is None:

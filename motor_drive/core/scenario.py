@@ -241,6 +241,11 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
         raise ConfigError(f'{path}: {exc}') from None
 
 
+def calibration_samples(cfg: DriveConfig) -> int:
+    """Samples of the power-on current-offset calibration (estimator and controller alike)."""
+    return int(round(cfg.startup.current_calibration / cfg.drive_T_s))
+
+
 def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
     """The drive's EKF + lock monitor for ``cfg`` (graph node and in-process alike)."""
     sensor = None
@@ -249,7 +254,7 @@ def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
                                 cfg.motor.name, cfg.drive_model)
     est = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
                          cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing,
-                         sensor=sensor)
+                         sensor=sensor, calibration_samples=calibration_samples(cfg))
     if cfg.run.upset_at >= 0.0:
         est.upset = (int(round(cfg.run.upset_at / cfg.inverter.T_s)),
                      cfg.run.upset_angle / 360.0 * cfg.drive_model.pole_period)
@@ -260,7 +265,8 @@ def drive_controller(cfg: DriveConfig) -> DriveController:
     """The drive's controller for ``cfg``, with the start-up's homing move if configured."""
     return DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s, cfg.u_max,
                            cfg.startup if cfg.startup.homing else None,
-                           resume=cfg.startup.redetect)
+                           resume=cfg.startup.redetect,
+                           calibration_samples=calibration_samples(cfg))
 
 
 def build_blocks(cfg: DriveConfig):

@@ -46,6 +46,9 @@ class StartupConfig:
         'deg el', gt=0.0, le=180.0, doc='MAM: a larger angle spread is refused'))
     mam_seed: int = dataclasses.field(default=0, metadata=spec(
         '', ge=0, le=2 ** 63 - 1, doc='noise of the MAM front end (0: from run.seed)'))
+    current_calibration: float = dataclasses.field(default=0.0, metadata=spec(
+        's', ge=0.0, le=1.0, doc='first, the output off for this long: the current sensors\' '
+        'offsets are the mean of their readings (0: none; beyond the thesis, issue 8)'))
     homing: bool = dataclasses.field(default=False, metadata=spec(
         doc='after detection, find the pole pair at the lower end stop (beyond the thesis)'))
     homing_speed: float = dataclasses.field(default=0.2, metadata=spec(

@@ -91,8 +91,8 @@ class PositionControllerNode(Node):
         self.cfg = read_config(self, self.cfg_class, self.cfg_class())
         old = self.controller
         self.controller = drive_controller(self.cfg)
-        # the latched fault, the scenario clock and a homing move in progress go on
-        for name in ('fault', 'estimator_fault', 't0', 'homing', 'homings'):
+        # the latched fault, the scenario clock, a homing move and the offsets go on
+        for name in ('fault', 'estimator_fault', 't0', 'homing', 'homings', 'offsets'):
             setattr(self.controller, name, getattr(old, name))
         self.reference = make_profile(self.cfg.reference)
         self.diag.set(self.diag.level, f're-tuned: i_max {self.cfg.controller.i_max} A, '

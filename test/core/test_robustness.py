@@ -9,7 +9,8 @@ import pytest
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.loads import LoadConfig
-from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.scenario import (build_blocks, calibration_samples, load_scenario,
+                                      run_in_process)
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.scenarios import resolve_scenario
 
@@ -129,6 +130,57 @@ def test_homing_with_the_resistance_state_on_the_real_motor(hold_and_slow_walk):
     tr = run_in_process(cfg)
     lost = bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
     if hold_and_slow_walk:
+        assert tr.startup.ok and not lost
+        assert abs(tr['x_true'][-1] - tr['x_ref'][-1]) <= 1e-3
+    else:
+        assert lost
+
+
+@pytest.mark.parametrize('scenario, offsets', [('l_e2', (0.2, -0.15, 0.1)),
+                                               ('h1', (0.1, -0.1))])
+def test_the_power_on_calibration_measures_the_current_sensor_offsets(scenario, offsets):
+    """
+    The first samples of a real-motor run, output off: estimator and controller each find
+    the plant's configured offsets to within 4 sigma / sqrt(N) of the sensor noise (at zero
+    current the reading is the offset plus noise) while the output is off, and afterwards a
+    reading at zero current is corrected to zero mean.
+    """
+    cfg = load_scenario(resolve_scenario(scenario), {'plant': {'current_offset': offsets},
+                                                     'startup': {'current_calibration': 0.02}},
+                        profile='real_motor')
+    plant, estimator, controller, reference = build_blocks(cfg)
+    n = calibration_samples(cfg)
+    assert n >= 100
+    for _ in range(n):
+        meas = plant.measure()
+        cmd = controller.step(meas, estimator.step(meas), reference)
+        assert not cmd.enabled and cmd.start_up
+        plant.apply(cmd.u_ab, cmd.enabled)
+        plant.advance()
+    bound = 4.0 * cfg.sensor.noise_std / np.sqrt(n) + cfg.sensor.lsb / 2
+    for block in (estimator, controller):
+        np.testing.assert_allclose(block.offsets.offset, offsets, atol=bound)
+    assert not controller.offsets.calibrating
+    corrected = [estimator.offsets.correct(plant.measure()).i_abc for _ in range(n)]
+    np.testing.assert_allclose(np.mean(corrected, axis=0), 0.0, atol=2 * bound)
+
+
+@pytest.mark.parametrize('calibrate', [True, False])
+def test_a_hot_motor_homes_only_with_the_offsets_calibrated(calibrate):
+    """
+    A random motor of the start-up Monte Carlo (R 1.44 x Table 6.1, the winding at 40 degC
+    on top) from MAM + homing: the sensors' 10-20 mA offsets are a stator-fixed R c error,
+    read as speed at the stall (the EMF carries no angle there), so uncalibrated the
+    estimate creeps along the stop and the angle is lost; calibrated, L-E2 moves correctly.
+    """
+    factors = {'R': 1.436, 'L': 1.012, 'K_m': 1.095, 'K_f': 0.947, 'm': 0.937}
+    over = {'plant': factors, 'run': {'x0': 0.0289, 'seed': 581782593}}
+    if not calibrate:
+        over['startup'] = {'current_calibration': 0.0}
+    cfg = load_scenario(resolve_scenario('l_e2_startup'), over, profile='real_motor')
+    tr = run_in_process(cfg)
+    lost = not tr.n or bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
+    if calibrate:
         assert tr.startup.ok and not lost
         assert abs(tr['x_true'][-1] - tr['x_ref'][-1]) <= 1e-3
     else:
