@@ -162,6 +162,7 @@
       ripple_amplitude: 0.0
       ripple_period: 0.0
       ripple_phase: 0.0
+      core_loss_resistance: 0.0
     startup:
       method: mam
       table: etel_ild_06-030.csv

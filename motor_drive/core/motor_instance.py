@@ -82,6 +82,10 @@ class PlantConfig:
     ripple_period: float = dataclasses.field(default=0.0, metadata=spec(
         'm or rad', ge=0.0, le=10.0, doc='ripple period; 0 = a sixth of the pole period'))
     ripple_phase: float = dataclasses.field(default=0.0, metadata=spec('rad', ge=-10.0, le=10.0))
+    core_loss_resistance: float = dataclasses.field(default=0.0, metadata=spec(
+        'ohm', ge=0.0, le=1e6, doc='iron losses: a resistance across the speed voltage of '
+        'the flux, omega_e^2 |lambda|^2 / R_c (0 = none; the thesis\'s models have none, H6 '
+        'needs them; motors.stator_frame)'))
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -103,6 +103,7 @@ class SimulatedPlant:
         self.rng = rng
         self.instance = instance
         self.mrps = mrps                # core.sensors.mrps.Mrps or None
+        model.core_loss_resistance = instance.core_loss_resistance
         self.phases = model.params.phases
         self.u_max = inverter.voltage_limit(self.phases)
         self.thermal = None
@@ -124,7 +125,7 @@ class SimulatedPlant:
 
     def measure(self) -> MeasurementSample:
         """Sample the currents (noise + ADC) and report the voltage held over [k, k+1]."""
-        i_abc = phase_currents(self.x[0], self.x[1], self.phases)
+        i_abc = phase_currents(*self.winding_currents(), self.phases)
         noise = self.rng.standard_normal(self.phases) * self.sensor.noise_std
         step, fs = self.sensor.lsb, self.sensor.adc_full_scale
         gain, offset = self.instance.current_gain, self.instance.current_offset
@@ -141,11 +142,15 @@ class SimulatedPlant:
 
     def truth(self) -> TruthSample:
         """Return the true state at sample k."""
-        return TruthSample(k=self.k, i_ab=(self.x[0], self.x[1]), velocity=self.x[2],
+        return TruthSample(k=self.k, i_ab=self.winding_currents(), velocity=self.x[2],
                            position=self.x[3], theta_e=wrap_angle(self.model.theta_e(self.x[3])),
                            load_force=self.force(self.x[3], self.x[2])
                            + self.load.transient(self.k * self.inverter.T_s),
                            winding_temperature=self.thermal.T if self.thermal else math.nan)
+
+    def winding_currents(self) -> tuple:
+        """The stator-frame currents in the windings now (the states, unless iron losses)."""
+        return self.model.terminal_currents(self.x)
 
     def mam_measure(self, front_end, phase: str, f: float, i_hat: float, sign: int) -> float:
         """
@@ -212,14 +217,15 @@ class SimulatedPlant:
             u = self._u_now
             if self._inverter_drop and self.enabled:
                 # the error follows the current's sign: evaluated per substep, held over it
-                e = inverter_voltage_error(phase_currents(x[0], x[1], self.phases),
+                i_ab = self.model.terminal_currents(x)
+                e = inverter_voltage_error(phase_currents(*i_ab, self.phases),
                                            self._inverter_drop,
                                            self.instance.dead_time_current)
                 u = (u[0] + e[0], u[1] + e[1])
             x = rk4_step(self.model, x, u, force, h)
             self.model.clamp(x)
         if self.thermal is not None:
-            self.thermal.advance((x[0], x[1]), inv.T_s)
+            self.thermal.advance(self.model.terminal_currents(x), inv.T_s)
             self.model.set_resistance(self.thermal.R)
         self.x = x
         self._encoder.append(self._encoder_reading())

@@ -21,6 +21,10 @@ motor_drive_sweep: the thesis's multi-run experiments.
               on a motor of its own (pulse spread seed, never the table's motor 1): current
               pulses (§5.3), EKF initialised, 0 -> 1000 rpm (H1); the fraction that reaches
               1000 rpm within 0.12 s without lost lock (thesis: +-45 deg el tolerated).
+  efficiency  Persson §7.6.6 (H6): the HSM into a short-circuited DC motor at 500 and
+              1000 rpm, the commutation angle psi from -90 to +50 deg el; the powers of
+              (7.16)-(7.21) and the efficiency, beside the closed-form steady state of the
+              plant's iron-loss model (core.motors.iron_loss), and a plot (thesis Fig. 7.15).
 
 --profile real_motor runs any of them on the real-motor plant (config/profiles/).
 Results go to runs/sweeps/<name>[.<profile>].json and a table on stdout; progress on stderr.
@@ -402,6 +406,105 @@ def sweep_hsm_startup(args) -> dict:
     return res
 
 
+EFFICIENCY_WINDOW = 0.2    # s: the powers are means over the last part of each run
+
+
+def efficiency_run(cfg, psi: float, rpm: float) -> dict:
+    """H6 at one psi and speed: the powers of Persson (7.16)-(7.21) from the plant's truth."""
+    from motor_drive.core.control.speed import RPM
+    from motor_drive.core.motors.iron_loss import operating_point
+    speed = dataclasses.replace(cfg.controller.speed, psi=psi)
+    c = dataclasses.replace(
+        cfg, controller=dataclasses.replace(cfg.controller, speed=speed),
+        reference=dataclasses.replace(cfg.reference, positions=(0.0, rpm * RPM)))
+    tr = run_in_process(c)
+    w = np.flatnonzero(tr['t'] > tr['t'][-1] - EFFICIENCY_WINDOW)[:-1]
+    i, W = tr['i_ab_true'][w], float(np.mean(tr['v_true'][w]))
+    mp, b = cfg.true_motor, cfg.load.viscous
+    # (7.17) at the winding terminals: u_k is held over [k, k+1], the current moves meanwhile
+    # (0.1 rad el at 1000 rpm): the trapezoid of the current, not its sample at k
+    i_mid = 0.5 * (i + tr['i_ab_true'][w + 1])
+    p_el = float(np.mean(np.sum(tr['u_ab'][w] * i_mid, axis=1)))
+    p_load = b * W ** 2                                   # (7.18): the DC motor's torque b W
+    res = {'psi_deg': psi, 'rpm': W / RPM, 'P_el_W': p_el, 'P_load_W': p_load,
+           'P_j_W': float(mp.R * np.mean(np.sum(i * i, axis=1))),                 # (7.19)
+           'lock_lost': bool(np.any(tr['status'] == 2)),
+           'reached': abs(W / RPM - rpm) < 0.02 * rpm}
+    res['P_fer_plus_P_f_W'] = p_el - p_load - res['P_j_W']                        # (7.20)
+    res['efficiency'] = p_load / p_el if p_el > 0.0 else math.nan                 # (7.21)
+    try:
+        op = operating_point(mp, c.plant.core_loss_resistance, psi, rpm * RPM, b * rpm * RPM)
+        res['efficiency_closed_form'] = op.efficiency if op.current <= c.controller.i_max \
+            else math.nan                                 # beyond the current limit
+    except ValueError:
+        res['efficiency_closed_form'] = math.nan
+    return res
+
+
+def sweep_efficiency(args) -> dict:
+    cfg = load_scenario(resolve_scenario('h6'), profile=args.profile)
+    if not cfg.plant.core_loss_resistance:
+        raise ConfigError('efficiency: plant.core_loss_resistance is 0: without iron losses '
+                          'the optimum is psi = 0 by construction (Persson §7.6.6)')
+    res = {'speeds': {}, 'thesis': 'best efficiency near psi = -60 deg el at 500 and '
+           '1000 rpm, about +10 % over psi = 0 (Fig. 7.15)'}
+    for rpm in args.rpm:
+        rows = []
+        for psi in args.psi:
+            print(f'\r  {rpm:.0f} rpm, psi {psi:+.0f} deg el   ', end='', file=sys.stderr,
+                  flush=True)
+            rows.append(efficiency_run(cfg, float(psi), float(rpm)))
+        good = [r for r in rows if r['reached'] and not r['lock_lost']]
+        best = max(good, key=lambda r: r['efficiency'])
+        zero = next((r for r in good if r['psi_deg'] == 0.0), None)
+        res['speeds'][f'{rpm:.0f}'] = {
+            'runs': rows, 'best_psi_deg': best['psi_deg'], 'best_efficiency': best['efficiency'],
+            'gain_over_psi_0': best['efficiency'] - zero['efficiency'] if zero else None}
+    print(file=sys.stderr)
+    for rpm, r in res['speeds'].items():
+        print(f'{rpm} rpm: psi  P_el  P_load  P_j  P_fer+P_f  efficiency (closed form)')
+        for x in r['runs']:
+            flag = '' if x['reached'] else '  (speed not reached)'
+            flag += '  LOCK LOST' if x['lock_lost'] else ''
+            print(f'  {x["psi_deg"]:+5.0f} {x["P_el_W"]:6.2f} {x["P_load_W"]:6.2f} '
+                  f'{x["P_j_W"]:5.2f} {x["P_fer_plus_P_f_W"]:6.2f}   {x["efficiency"]:.3f} '
+                  f'({x["efficiency_closed_form"]:.3f}){flag}')
+        gain = r['gain_over_psi_0']
+        print(f'  best: psi {r["best_psi_deg"]:+.0f} deg el, efficiency '
+              f'{r["best_efficiency"]:.3f}'
+              + (f', {100 * gain:+.1f} points over psi = 0' if gain is not None else ''))
+    print(f'thesis: {res["thesis"]}')
+    suffix = '' if args.profile == 'exact' else f'.{args.profile}'
+    _plot_efficiency(res, args.out / f'efficiency{suffix}.png')
+    return res
+
+
+def _plot_efficiency(res: dict, path: pathlib.Path) -> None:
+    """Efficiency against psi per speed, simulated and closed form (thesis Fig. 7.15)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for rpm, r in res['speeds'].items():
+        runs = [x for x in r['runs'] if x['reached'] and not x['lock_lost']]
+        psi = [x['psi_deg'] for x in runs]
+        line, = ax.plot(psi, [x['efficiency'] for x in runs], 'o-', label=f'{rpm} rpm')
+        ax.plot([x['psi_deg'] for x in r['runs']],
+                [x['efficiency_closed_form'] for x in r['runs']], '--',
+                color=line.get_color(), label=f'{rpm} rpm, closed form')
+    ax.axvline(-60.0, color='grey', lw=0.8, ls=':', label='thesis optimum')
+    ax.set_xlabel('commutation angle psi (deg el)')
+    ax.set_ylabel('efficiency P_load / P_el')
+    ax.set_title('H6: HSM efficiency against psi (Persson Fig. 7.15)')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f'plot {path}')
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -441,6 +544,10 @@ def main(argv=None) -> int:
     hs.add_argument('--seed', type=int, default=10)
     hs.add_argument('--estimate', choices=('table', 'atan'), default='table',
                     help='S-HSM2 look-up (default) or S-HSM1 atan2')
+    ef = sub.add_parser('efficiency', help='H6: efficiency against the commutation angle')
+    ef.add_argument('--psi', type=float, nargs='+', default=list(range(-90, 51, 10)),
+                    help='commutation angles (deg el)')
+    ef.add_argument('--rpm', type=float, nargs='+', default=[500.0, 1000.0])
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/sweeps'))
     ap.add_argument('--profile', choices=PROFILES, default='exact',
                     help='plant: the exact model or config/profiles/real_motor.yaml')
@@ -449,7 +556,7 @@ def main(argv=None) -> int:
         res = {'capture': sweep_capture, 'robustness': sweep_robustness,
                'startup': sweep_startup, 'motors': sweep_motors,
                'hsm-startup': sweep_hsm_startup, 'table-7-3': sweep_table_7_3,
-               'low-speed': sweep_low_speed}[args.sweep](args)
+               'low-speed': sweep_low_speed, 'efficiency': sweep_efficiency}[args.sweep](args)
     except ConfigError as exc:
         print(f'motor_drive_sweep: {exc}', file=sys.stderr)
         return 2

@@ -1,5 +1,6 @@
 """The hybrid stepper, Persson (7.1)-(7.5) and Table 7.1, on the shared core (issue 9)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ from motor_drive.core.motors import motor_params
 from motor_drive.core.motors.hybrid_stepper import HybridStepperParams
 from motor_drive.core.motors.stator_frame import derivatives
 from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.tools.scenarios import resolve_scenario
 
 
 # Persson §7.4.2: hand-tuned R1 over (i_a, i_b, Omega, theta_m, tau_L) and R2
@@ -255,3 +257,44 @@ def test_a_scenario_that_names_only_the_motor_gets_the_motors_drive(tmp_path):
     tr = run_in_process(load_scenario(path))
     assert not np.any(tr['status'] == 2)
     assert tr['v_true'].max() > 0.9 * 104.72
+
+
+def _h6(psi: float, feedback: str = 'estimate') -> float:
+    """H6 at 1000 rpm and one psi: the simulated efficiency (motor_drive_sweep efficiency)."""
+    from motor_drive.tools.sweep import efficiency_run
+    cfg = load_scenario(resolve_scenario('h6'))
+    cfg = dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller,
+                                                                  feedback=feedback))
+    return efficiency_run(cfg, psi, 1000.0)
+
+
+def test_h6_the_efficiency_follows_the_steady_state_of_the_iron_loss_model():
+    """
+    Configuration (a) on its encoder at 1000 rpm: the time-domain run (plant, current and
+    speed loops) gives the efficiency of the algebraic steady state (core.motors.iron_loss)
+    to within 0.005 at psi = -60, -30 and 0; the closed form itself peaks within 10 deg of
+    the thesis's -60 deg el (Fig. 7.15), near the angle that cancels the d-axis flux.
+    """
+    from motor_drive.core.control.speed import RPM
+    from motor_drive.core.motors.iron_loss import operating_point
+    for psi in (-60.0, -30.0, 0.0):
+        r = _h6(psi, 'encoder')
+        assert r['reached'] and not r['lock_lost']
+        assert r['efficiency'] == pytest.approx(r['efficiency_closed_form'], abs=0.005)
+    cfg = load_scenario(resolve_scenario('h6'))
+    w = 1000 * RPM
+    psis = np.arange(-80.0, 1.0)
+    eff = [operating_point(cfg.true_motor, cfg.plant.core_loss_resistance, p, w,
+                           cfg.load.viscous * w).efficiency for p in psis]
+    assert abs(psis[int(np.argmax(eff))] + 60.0) <= 10.0
+    # without iron losses (R_c -> infinity) the same motor is best at psi = 0 (thesis [31])
+    lossless = [operating_point(cfg.true_motor, 1e12, p, w, cfg.load.viscous * w).efficiency
+                for p in psis]
+    assert psis[int(np.argmax(lossless))] == 0.0
+
+
+def test_h6_sensorless_the_best_psi_is_the_thesis_one():
+    """The sensorless drive (the thesis's): psi = -60 beats -30 and 0 by > 5 points at 1000 rpm."""
+    e = {psi: _h6(psi)['efficiency'] for psi in (-60.0, -30.0, 0.0)}
+    assert e[-60.0] > e[-30.0] > e[0.0]
+    assert e[-60.0] - e[0.0] > 0.05

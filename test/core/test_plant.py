@@ -1,5 +1,6 @@
 """Plant physics, Persson (6.9), (7.1)-(7.5): closed forms and energy balances."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -8,6 +9,7 @@ from motor_drive.core.inverter import CurrentSensorConfig, InverterConfig, phase
 from motor_drive.core.motors.linear_pmsm import LinearPmsm
 from motor_drive.core.motors.hybrid_stepper import HybridStepper
 from motor_drive.core.loads import LoadConfig
+from motor_drive.core.motor_instance import PlantConfig
 from motor_drive.core.plant import SimulatedPlant
 
 from conftest import EXACT
@@ -50,17 +52,19 @@ def test_pure_viscous_coast_down(etel):
     np.testing.assert_allclose(plant.x[2], 0.5 * math.exp(-mp.K_f * t / mp.m), rtol=1e-7)
 
 
-def _energy_balance(mp, model, load, x0, u_q, potential=lambda x_p: 0.0, v0=0.0):
+def _energy_balance(mp, model, load, x0, u_q, potential=lambda x_p: 0.0, v0=0.0, R_c=0.0):
     """
     Run 50 ms at T_s = 5 us with u_q commutated on the true angle (sign flipped every 5 ms)
-    and return (residual, converted): the electrical energy in, minus copper and friction
-    losses and the rise of stored energy (magnetic, kinetic, and the ``potential`` of the
-    conservative load and detent), summed over the windings themselves; and the mechanical
-    energy moved (both ways, plus friction).
+    and return (residual, converted): the electrical energy in, minus copper, iron and
+    friction losses and the rise of stored energy (magnetic, kinetic, and the ``potential``
+    of the conservative load and detent), summed over the windings themselves; and the
+    mechanical energy moved (both ways, plus friction). With iron losses R_c the iron takes
+    (u - R i) . i_c: by Kirchhoff u - R i is d lambda/dt, and i_c = i - i_o is what the
+    winding carries beyond the torque-making current (the state).
     """
     T_s = 5e-6
     plant = SimulatedPlant(model(mp), InverterConfig(T_s=T_s), EXACT, load, x0,
-                           np.random.default_rng(0))
+                           np.random.default_rng(0), PlantConfig(core_loss_resistance=R_c))
     plant.x[2] = v0
     ph = mp.phases
 
@@ -70,9 +74,12 @@ def _energy_balance(mp, model, load, x0, u_q, potential=lambda x_p: 0.0, v0=0.0)
     def mechanical(x):
         return 0.5 * mp.inertia * x[2] ** 2 + potential(x[3])
 
-    def rates(x, u):       # power in, copper loss, friction loss
-        i = phase_currents(x[0], x[1], ph)
-        return (sum(a * b for a, b in zip(u, i)), mp.R * sum(v * v for v in i),
+    def rates(x, u):       # power in, copper + iron loss, friction loss
+        i_ab = plant.model.terminal_currents(x)
+        i = phase_currents(*i_ab, ph)
+        iron = sum((a - mp.R * b) * (b - c) for a, b, c in
+                   zip(u, i, phase_currents(x[0], x[1], ph)))
+        return (sum(a * b for a, b in zip(u, i)), mp.R * sum(v * v for v in i) + iron,
                 mp.K_f * x[2] ** 2)
 
     x_start = list(plant.x)
@@ -118,6 +125,54 @@ def test_energy_balance_of_the_stepper_with_cogging(hsm):
                                           6.0, potential)
     assert converted > 0.01
     assert abs(residual) < 1e-3 * converted
+
+
+def test_energy_balance_of_the_stepper_with_iron_losses(hsm):
+    """
+    The same with a 10 ohm iron-loss resistance: what the terminals take in is copper + iron
+    + friction + stored energy. The books close only if the winding's R carries the iron's
+    current too and the torque-making current alone makes the torque and the stored flux.
+    """
+    K_C, h, phi = hsm.detent
+    potential = lambda th: 0.02 * th - K_C * math.cos(h * hsm.p * th + phi) / (h * hsm.p)  # noqa
+    residual, converted = _energy_balance(hsm, HybridStepper, LoadConfig(constant=0.02), 0.0,
+                                          6.0, potential, R_c=10.0)
+    assert converted > 0.01
+    assert abs(residual) < 1e-3 * converted
+
+
+def test_a_stepper_spun_into_shorted_windings_brakes_on_copper_and_iron(hsm):
+    """
+    The rotor held at 50 rad/s (a huge inertia), the windings shorted: in steady state the
+    rotor-frame phasors solve 0 = R (i_o + i_c) + j w_e L i_o + j w_e lambda_m with
+    i_c = j w_e (L i_o + lambda_m) / R_c (closed form); the winding current's amplitude is
+    |i_o + i_c| and the drag power R |i|^2 + w_e^2 |lambda|^2 / R_c is what the rotor loses.
+    """
+    R_c, w0 = 10.0, 50.0
+    mp = hsm.scaled(inertia=1.0 / hsm.J, K_f=0.0)      # J = 1 kg m^2
+    mp = dataclasses.replace(mp, K_C=0.0)
+    plant = SimulatedPlant(HybridStepper(mp), InverterConfig(), EXACT, LoadConfig(), 0.0,
+                           np.random.default_rng(0), PlantConfig(core_loss_resistance=R_c))
+    plant.x[2] = w0
+    for _ in range(500):                     # 40 ms: 16 electrical time constants L / R
+        plant.apply((0.0, 0.0), True)
+        plant.advance()
+    w_e, lam_m = mp.p * w0, mp.K_m / mp.p
+    k = 1.0 + mp.R / R_c
+    i_o = -1j * w_e * lam_m * k / (mp.R + 1j * w_e * mp.L * k)
+    lam = mp.L * i_o + lam_m
+    i = i_o + 1j * w_e * lam / R_c
+    np.testing.assert_allclose(math.hypot(*plant.truth().i_ab), abs(i), rtol=1e-4)
+    drag = mp.R * abs(i) ** 2 + w_e ** 2 * abs(lam) ** 2 / R_c
+    torque = mp.K_m * abs(i_o) * math.cos(math.atan2(i_o.imag, i_o.real) - math.pi / 2)
+    np.testing.assert_allclose(-torque * w0, drag, rtol=1e-9)     # the phasors' own books
+    # the rotor's deceleration over 25 more samples is that drag
+    w_before = plant.x[2]
+    for _ in range(25):
+        plant.apply((0.0, 0.0), True)
+        plant.advance()
+    dt = 25 * InverterConfig().T_s
+    np.testing.assert_allclose((w_before - plant.x[2]) / dt * mp.J * w0, drag, rtol=1e-3)
 
 
 def test_a_coasting_glider_brakes_into_its_shorted_windings(etel):

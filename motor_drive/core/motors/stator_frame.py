@@ -82,13 +82,21 @@ class MotorModel:
     A motor the plant integrates: four states [i_a, i_b, speed, position] in the stator frame.
 
     ``params`` is its ``MotorParams``; a plant-side motor may add effects the drive's model
-    leaves out (its ``derivatives`` then differs from the shared model's).
+    leaves out (its ``derivatives`` then differs from the shared model's). With a
+    ``core_loss_resistance`` R_c the iron losses are a resistance across the speed voltage
+    of the flux, the usual PMSM iron-loss model (e.g. Urasaki et al., IEEE Trans. Energy
+    Conv. 2003, in dq): the states are then the torque-making currents i_o, a winding carries
+    i = i_o + i_c with i_c = j omega_e lambda / R_c, lambda = L i_o + lambda_m e^(j theta_e),
+    and the iron takes omega_e^2 |lambda|^2 / R_c (``terminal_currents``). The transformer
+    voltage L di/dt is left out of it: eddy currents have leakage of their own, and without
+    it a PWM-averaged R_c would pass the voltage straight to the sampled current.
     """
 
     n_states = 4
 
-    def __init__(self, params: MotorParams) -> None:
+    def __init__(self, params: MotorParams, core_loss_resistance: float = 0.0) -> None:
         self.params = params
+        self.core_loss_resistance = core_loss_resistance
 
     @property
     def params(self) -> MotorParams:
@@ -104,6 +112,23 @@ class MotorModel:
     def derivatives(self, x: tuple, u_ab: tuple, load: float) -> tuple:
         """Return dx/dt for state x, stator-frame voltage u_ab (V) and load (N or N m)."""
         raise NotImplementedError
+
+    def terminal_currents(self, x) -> tuple:
+        """The winding currents (A) at state x: the states, plus the iron's with R_c."""
+        if not self.core_loss_resistance:
+            return x[0], x[1]
+        c_a, c_b = self.iron_currents(x)
+        return x[0] + c_a, x[1] + c_b
+
+    def iron_currents(self, x) -> tuple:
+        """i_c = j omega_e lambda / R_c (A, stator frame): the iron losses' share."""
+        mp = self._params
+        theta = self._p * x[3]
+        lam_m = mp.K_m / self._p           # K_m w = omega_e lambda_m
+        lam_a = mp.L * x[0] + lam_m * math.cos(theta)
+        lam_b = mp.L * x[1] + lam_m * math.sin(theta)
+        g = self._p * x[2] / self.core_loss_resistance
+        return -g * lam_b, g * lam_a
 
     def theta_e(self, position: float) -> float:
         """Return the electrical angle (rad) of a mechanical position."""
@@ -138,8 +163,14 @@ class StatorFrameMotor(MotorModel):
         s = math.sin(theta)
         c = math.cos(theta)
         L = mp.L
-        di_a = (u_ab[0] - mp.R * i_a + mp.K_m * w * s) / L
-        di_b = (u_ab[1] - mp.R * i_b - mp.K_m * w * c) / L
+        u_a, u_b = u_ab
+        if self.core_loss_resistance:
+            # the winding's R carries the iron's current too: L di_o/dt = u - R (i_o + i_c) - e
+            c_a, c_b = self.iron_currents(x)
+            u_a -= mp.R * c_a
+            u_b -= mp.R * c_b
+        di_a = (u_a - mp.R * i_a + mp.K_m * w * s) / L
+        di_b = (u_b - mp.R * i_b - mp.K_m * w * c) / L
         # Persson (6.9) with the 3/2 of the amplitude-invariant Clarke; (7.3) with 1
         torque = self._fc * (i_b * c - i_a * s) - mp.K_f * w - load
         K_C, h, phi = self._detent
