@@ -84,19 +84,20 @@ class MotorModel:
     ``params`` is its ``MotorParams``; a plant-side motor may add effects the drive's model
     leaves out (its ``derivatives`` then differs from the shared model's). With a
     ``core_loss_resistance`` R_c the iron losses are a resistance across the speed voltage
-    of the flux, the usual PMSM iron-loss model (e.g. Urasaki et al., IEEE Trans. Energy
-    Conv. 2003, in dq): the states are then the torque-making currents i_o, a winding carries
-    i = i_o + i_c with i_c = j omega_e lambda / R_c, lambda = L i_o + lambda_m e^(j theta_e),
-    and the iron takes omega_e^2 |lambda|^2 / R_c (``terminal_currents``). The transformer
-    voltage L di/dt is left out of it: eddy currents have leakage of their own, and without
-    it a PWM-averaged R_c would pass the voltage straight to the sampled current.
+    of the flux, the usual PMSM iron-loss circuit (Morimoto et al., IEEE Trans. Ind.
+    Electron. 41(5), 1994, in dq; the thesis's §1 points to the topic, [62], [66]): the
+    states are then the torque-making currents i_o, a winding carries i = i_o + i_c with
+    i_c = j omega_e lambda / R_c, lambda = L i_o + lambda_m e^(j theta_e), and the iron
+    takes omega_e^2 |lambda|^2 / R_c (``terminal_currents``). The transformer voltage
+    L di/dt is left out of it: eddy currents have leakage of their own, and without it a
+    PWM-averaged R_c would pass the voltage straight to the sampled current.
     """
 
     n_states = 4
+    core_loss_resistance = 0.0      # ohm, 0: none; the plant sets it from its PlantConfig
 
-    def __init__(self, params: MotorParams, core_loss_resistance: float = 0.0) -> None:
+    def __init__(self, params: MotorParams) -> None:
         self.params = params
-        self.core_loss_resistance = core_loss_resistance
 
     @property
     def params(self) -> MotorParams:
