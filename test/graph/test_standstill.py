@@ -137,11 +137,10 @@ def front_end_and_detector(domain_id, inverter_args=(), detector_args=(),
 def test_front_end_that_never_answers_fails_the_detection(domain_id):
     # the detector first claims the inverter's command authority, which is there: its
     # discovery on a busy machine took more than 2 s once (a fresh clone, both cores busy),
-    # so the wait is sized for that and the test names the service that is really missing
+    # so the waits are sized for that (and the claim's answer gets the default 10 s)
     with front_end_and_detector(
             domain_id, ('-p', 'node.mam_front_end:=false', '-p', 'node.autostart:=false'),
-            ('-p', 'node.measurement_timeout:=0.5', '-p',
-             'node.discovery_timeout:=15.0')) as probe:
+            ('-p', 'node.discovery_timeout:=15.0')) as probe:
         authority = probe.node.create_client(CommandAuthority, '/inverter_sim/command_authority')
         probe.wait_for('the inverter', authority.service_is_ready)
         r = _detect(probe, front_end=False)
