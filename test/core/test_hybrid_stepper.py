@@ -259,8 +259,8 @@ def test_a_scenario_that_names_only_the_motor_gets_the_motors_drive(tmp_path):
     assert tr['v_true'].max() > 0.9 * 104.72
 
 
-def _h6(psi: float, feedback: str = 'estimate') -> float:
-    """H6 at 1000 rpm and one psi: the simulated efficiency (motor_drive_sweep efficiency)."""
+def _h6(psi: float, feedback: str = 'estimate') -> dict:
+    """H6 at 1000 rpm and one psi: the powers and efficiency of motor_drive_sweep efficiency."""
     from motor_drive.tools.sweep import efficiency_run
     cfg = load_scenario(resolve_scenario('h6'))
     cfg = dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller,

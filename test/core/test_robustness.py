@@ -140,10 +140,10 @@ def test_homing_with_the_resistance_state_on_the_real_motor(hold_and_slow_walk):
                                                ('h1', (0.1, -0.1))])
 def test_the_power_on_calibration_measures_the_current_sensor_offsets(scenario, offsets):
     """
-    The first samples of a real-motor run, output off: estimator and controller each find
-    the plant's configured offsets to within 4 sigma / sqrt(N) of the sensor noise (at zero
-    current the reading is the offset plus noise) while the output is off, and afterwards a
-    reading at zero current is corrected to zero mean.
+    The first samples of a real-motor run: the output stays off, estimator and controller
+    each find the plant's configured offsets to within 4 sigma / sqrt(N) of the sensor noise
+    (at zero current a reading is the offset plus noise), and afterwards a reading at zero
+    current is corrected to zero mean.
     """
     cfg = load_scenario(resolve_scenario(scenario), {'plant': {'current_offset': offsets},
                                                      'startup': {'current_calibration': 0.02}},
