@@ -272,8 +272,9 @@ def test_h6_the_efficiency_follows_the_steady_state_of_the_iron_loss_model():
     """
     Configuration (a) on its encoder at 1000 rpm: the time-domain run (plant, current and
     speed loops) gives the efficiency of the algebraic steady state (core.motors.iron_loss)
-    to within 0.005 at psi = -60, -30 and 0; the closed form itself peaks within 10 deg of
-    the thesis's -60 deg el (Fig. 7.15), near the angle that cancels the d-axis flux.
+    to within 0.005 at psi = -60, -30 and 0. With the scenario's assumed R_c and load (iron
+    well above copper) the closed form peaks within 10 deg of the thesis's -60 deg el (Fig.
+    7.15), near the angle that cancels the d-axis flux; without iron losses at psi = 0.
     """
     from motor_drive.core.control.speed import RPM
     from motor_drive.core.motors.iron_loss import operating_point
