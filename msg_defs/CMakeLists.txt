@@ -19,6 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/PulseMeasure.srv"
   "srv/Detect.srv"
   "srv/ShiftEstimate.srv"
+  "srv/HoldPosition.srv"
   "srv/CommandAuthority.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )

@@ -113,6 +113,13 @@
         fc_threshold: 2.0
         current_bandwidth: 6283.185307179586
         decoupling: true
+      field_hold:
+        enabled: false
+        settle_time: 0.02
+        window: 0.0001
+        speed: 0.005
+        current: 1.5
+        position_std: 2.0e-05
     reference:
       kind: step
       positions:
@@ -172,6 +179,12 @@
       max_spread_deg: 15.0
       mam_seed: 0
       current_calibration: 0.0
+      bridge_identification: 0.0
+      bridge_identification_levels:
+      - 0.25
+      - 0.5
+      - 1.0
+      - 2.0
       homing: false
       homing_speed: 0.2
       homing_current: 1.5

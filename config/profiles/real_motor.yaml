@@ -25,19 +25,24 @@ linear_pmsm:
   # What the drive knows of this power stage, and the estimator for a motor that is not its
   # model (beyond the thesis, README "Robustness"): the EKF estimates R as a sixth state and
   # subtracts the expected bridge loss from the commanded voltage. The drive sets its own dead
-  # time (1 us = 1.0 V) and assumes 0.6 V of device drop: 0.2 V short of this plant's.
+  # time (1 us = 1.0 V) and assumes 0.6 V of device drop: 0.2 V short of this plant's, and
+  # a fade of 0.1 A against this bridge's 0.05 A.
   ekf:
     estimate_resistance: true
     inverter_drop: 1.6       # V per leg
-    # homing with the resistance state: a 50 ms hold on the d-axis current first (R i_d is
-    # apart from the EMF, R converges), then a slow walk until the homing shift (at the
-    # stall R i_q and the EMF lie on one axis); afterwards the fast walk again
+    inverter_fade: 0.1       # A
+    # R walks as a winding heats: the bridge's loss, which a fast R would take up and then
+    # trade against the EMF, is fitted at power-on instead (startup.bridge_identification)
+    resistance_walk: 1.0     # ohm/sqrt(s)
     resistance_walk_homing: 1.0
   startup:
-    homing_hold: 0.05
     # the drive measures its current sensors' offsets with the output off first: without
     # it the offsets above creep the angle at the homing stall when R is high (README)
     current_calibration: 0.02
+    # then, at rest, a staircase of d-axis currents: R, the bridge's drop and its fade
+    # fitted to the steps (estimation.bridge_fit)
+    bridge_identification: 0.1
+    bridge_identification_levels: [0.1, 0.25, 0.5, 1.0, 2.0]
 
 # One Sonceboz 6600-20 against Table 7.1 (issue 9: the plant richer than the EKF's model).
 hybrid_stepper:

@@ -1,6 +1,7 @@
 # Beyond the thesis (issue 8): a 30 -> 50 mm step against a spring that pushes 20 N at
 # 50 mm, then 1.9 s of holding with the EKF's load estimate fed forward. At rest the EMF
-# carries no position (Persson §4.10), so the sensorless estimate drifts while it holds.
+# carries no position (Persson §4.10), so the sensorless estimate drifts while it holds:
+# once settled, the drive holds on a current vector fixed in the stator frame instead.
 motor_file: etel_ild06_030.yaml
 run:
   name: L-hold-load
@@ -17,3 +18,5 @@ load:
 controller:
   i_max: 4.0
   load_feedforward: true
+  field_hold:
+    enabled: true    # at rest, hold on a stator-fixed current vector (core.control.field_hold)

@@ -10,11 +10,14 @@ over [k+1, k+2].
 import dataclasses
 import math
 
+from motor_drive.core.control.field_hold import FieldHold
+from motor_drive.core.control.identification import DAxisStaircase
 from motor_drive.core.control.pid_position import PidPositionController
 from motor_drive.core.control.position import ControllerConfig, PositionController
 from motor_drive.core.control.speed import SpeedController
 from motor_drive.core.ekf import EkfConfig, make_ekf
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.estimation.bridge_fit import BridgeFit
 from motor_drive.core.estimation.current_offsets import CurrentOffsets
 from motor_drive.core.estimation.position_sensor import PositionSensor
 from motor_drive.core.homing import Homing
@@ -63,6 +66,7 @@ class CommandSample:
     position_ref: float = 0.0
     start_up: bool = False      # a start-up sample (DC alignment, homing), not the run's
     home_shift: float = None    # homing ended here: add this to the position estimate (m)
+    hold: tuple = None          # field hold began here, (position m, std m), or ended: ()
 
 
 class DriveEstimator:
@@ -70,10 +74,18 @@ class DriveEstimator:
 
     def __init__(self, model: MotorParams, ekf: EkfConfig, monitor: LockMonitorConfig,
                  T_s: float, x0: float, x0_std: float = 0.0, homing: bool = False,
-                 sensor: PositionSensor = None, calibration_samples: int = 0) -> None:
+                 sensor: PositionSensor = None, calibration_samples: int = 0,
+                 identification: tuple = (0, 0)) -> None:
         self.model = model
         # the same first samples as the controller's (it holds the output off for them)
         self.offsets = CurrentOffsets(calibration_samples)
+        # then the controller's d-axis staircase (levels, samples): R and the bridge's drop
+        self.bridge = BridgeFit(*identification, model.phases)
+        if self.bridge.collecting and not ekf.estimate_resistance:
+            raise ConfigError('startup.bridge_identification needs ekf.estimate_resistance '
+                              '= true')
+        # the drive's model of its bridge: V per leg, fading as tanh(i / fade)
+        self.bridge_drop, self.bridge_fade = ekf.inverter_drop, ekf.inverter_fade
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
         self.homing_pending = homing
@@ -81,6 +93,11 @@ class DriveEstimator:
         self.sensor = sensor  # a position sensor (Zhou), or None: sensorless
         self._sensor_seen = False
         self._walk = ekf.resistance_walk      # the resistance state's walk in the EKF's Q
+        self.held = ()        # (position m, std m) while the controller holds the field
+
+    def hold(self, held: tuple) -> None:
+        """The controller froze its current vector here, (position m, std m), or () no more."""
+        self.held = tuple(held)
 
     def shift(self, dx: float) -> None:
         """Apply the homing correction: dx whole pole periods (m); then check the travel."""
@@ -104,6 +121,7 @@ class DriveEstimator:
         """Re-initialise at a known position (m), Persson §4.9; ``homing``: one follows."""
         self.ekf.reset(position, position_std)
         self.monitor.reset()
+        self.held = ()
         if homing is not None:
             self.homing_pending = homing
 
@@ -116,13 +134,11 @@ class DriveEstimator:
     def applied_voltage(self, meas: MeasurementSample) -> tuple:
         """The voltage over [k, k+1] as the drive knows it: commanded, less its bridge's loss."""
         u = meas.u_ab
-        cfg = self.ekf.cfg
-        if cfg.inverter_drop and meas.output_enabled:
+        if self.bridge_drop and meas.output_enabled:
             # the drive's model of its own bridge, on the estimated (less noisy) currents
             x = self.ekf.x_list()
             e = inverter_voltage_error(phase_currents(x[0], x[1], self.model.phases),
-                                       cfg.inverter_drop,
-                                       cfg.inverter_fade)
+                                       self.bridge_drop, self.bridge_fade)
             u = (u[0] + e[0], u[1] + e[1])
         return u
 
@@ -137,6 +153,31 @@ class DriveEstimator:
                 self._walk = walk
         self.ekf.predict(self.applied_voltage(meas))
 
+    def _identify(self, meas: MeasurementSample) -> None:
+        """
+        A sample of the controller's d-axis staircase; after the last, take the fit and start
+        the EKF again where the staircase began: the field held the glider there, while the
+        EKF, its bridge model not yet fitted, read the bridge's error as a speed.
+        """
+        if self.bridge.count == 0:
+            # the controller freezes its frame at the same estimate (control.identification)
+            x = self.ekf.x_list()
+            self._id_start = (x[3], math.sqrt(self.ekf.P_array()[3, 3]), self.ekf.theta_e)
+        self.bridge.add(meas.i_ab, meas.u_ab, self._id_start[2])
+        if self.bridge.result is None:
+            return
+        R, U, fade, residual = self.bridge.result
+        R0 = self.model.R
+        if not (0.0 < R <= 50.0 * R0 and 0.0 <= U <= 0.5 * meas.u_dc):
+            self.monitor.fault = (f'bridge identification failed: R = {R:.3g} ohm (model '
+                                  f'{R0:.3g}), drop {U:.3g} V per leg, residual '
+                                  f'{residual:.3g} V')
+            return
+        self.ekf.reset(*self._id_start[:2])
+        # the fit's own spread is far below the heating the walk has to follow
+        self.ekf.set_resistance(R, 0.02 * R)
+        self.bridge_drop, self.bridge_fade = U, fade
+
     def _sensor_reading(self, meas: MeasurementSample) -> float:
         """The position sensor's reading of this sample (rad); NaN without one."""
         if self.sensor is None:
@@ -149,13 +190,25 @@ class DriveEstimator:
 
     def update(self, meas: MeasurementSample) -> EstimateSample:
         """Measurement update of sample k and lock check; return the posterior."""
+        calibrating = self.offsets.calibrating
         meas = self.offsets.correct(meas)
+        identifying = not calibrating and self.bridge.collecting
+        if identifying:
+            self._identify(meas)
         if self.upset is not None and meas.k == self.upset[0]:
             self.ekf.shift_position(self.upset[1])
         z = self._sensor_reading(meas)
-        self.ekf.update(meas.i_ab, self.sensor.rows if self.sensor is not None else ())
+        rows = self.sensor.rows if self.sensor is not None else ()
+        if not meas.output_enabled:
+            self.held = ()      # no field, no hold
+        if self.held:
+            # the field holds the glider where the hold began (control.field_hold)
+            rows = (*rows, (self.held[0], self.held[1] ** 2))
+        self.ekf.update(meas.i_ab, rows)
         x = self.ekf.x_list()
-        fault = self.monitor.check(self.ekf.innovation, x[2], x[3])
+        # while the staircase runs, the model it identifies is not yet the EKF's: no verdict
+        fault = (self.monitor.fault if identifying else
+                 self.monitor.check(self.ekf.innovation, x[2], x[3]))
         if self.sensor is not None:
             fault = fault or self.sensor.fault
         est = EstimateSample(
@@ -177,15 +230,22 @@ class DriveController:
     ``est`` may be None. With ``homing`` (a StartupConfig) the first samples home the
     axis (core.homing); the scenario's time starts at the sample after. With
     ``calibration_samples`` the output stays off for the first samples, in which the current
-    sensors' offsets are measured (core.estimation.current_offsets).
+    sensors' offsets are measured (core.estimation.current_offsets). With ``identification``
+    (d-axis levels in A, samples) a staircase of d-axis currents follows at rest
+    (core.control.identification).
     """
 
     def __init__(self, model: MotorParams, cfg: ControllerConfig, T_s: float,
                  u_max: float, homing=None, resume: bool = False,
-                 calibration_samples: int = 0) -> None:
+                 calibration_samples: int = 0, identification: tuple = ((), 0)) -> None:
         self.model = model
         self.offsets = CurrentOffsets(calibration_samples)
+        self.staircase = DAxisStaircase(*identification)
+        if self.staircase.active and cfg.design != 'lq_position':
+            raise ConfigError(f'startup.bridge_identification needs controller.design = '
+                              f'lq_position, not {cfg.design!r}')
         self.cfg = cfg
+        self.hold = FieldHold(cfg.field_hold, T_s) if cfg.field_hold.enabled else None
         if cfg.design == 'pi_speed':      # Persson §7.5: the reference is a speed
             self.core = SpeedController(model, cfg.speed, cfg.i_max, T_s, u_max)
         elif cfg.design == 'pid_position':      # Zhou §2.4
@@ -207,6 +267,8 @@ class DriveController:
             self.fault = reason
             self.estimator_fault = estimator
         self.core.reset()
+        if self.hold is not None:
+            self.hold.reset()
 
     def restart(self) -> None:
         """Re-detection succeeded: clear the fault and home again if configured."""
@@ -224,6 +286,8 @@ class DriveController:
         self.fault = ''
         self.estimator_fault = False
         self.core.reset()
+        if self.hold is not None:
+            self.hold.reset()
         if self.homing is not None and self.homing.active and self.homing.samples:
             self.homing = self._new_homing()
 
@@ -256,6 +320,8 @@ class DriveController:
                 theta = self.model.p * x_p if math.isfinite(x_p) else 0.0
         if calibrating:
             return dataclasses.replace(self.disabled(meas.k), start_up=True)
+        if self.staircase.active and not self.fault:
+            return self._identify(meas, theta, x_p)
         if self.homing_active:
             return self._home(meas, theta, v_p, x_p)
         if self.t0 is None:
@@ -266,8 +332,37 @@ class DriveController:
             self.trip(f'position reference is not finite ({x_ref})')
         if self.fault:
             return self.disabled(meas.k, x_ref)
+        if self.hold is not None:
+            return self._held(meas, theta, v_p, x_p, x_ref, load)
         out = self.core.step(meas.i_ab, theta, v_p, x_p, ref, load)
         return self._command(meas.k, out, theta, x_ref)
+
+    def _held(self, meas, theta: float, v_p: float, x_p: float, x_ref: float,
+              load: float) -> CommandSample:
+        """The LQ loop, or at rest the field hold's frozen vector (control.field_hold)."""
+        h = self.hold
+        change = h.step(x_ref, x_p, v_p, theta, self.core.force_reference(v_p, x_p, x_ref,
+                                                                          load))
+        extra = {}
+        if change == 'enter':
+            extra['hold'] = (h.position, self.cfg.field_hold.position_std)
+        elif change == 'leave':
+            extra['hold'] = ()
+        if h.active:
+            out = self.core.hold(meas.i_ab, h.theta, h.i_d_ref, h.i_q_ref)
+            return self._command(meas.k, out, h.theta, x_ref, **extra)
+        out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref, load)
+        return self._command(meas.k, out, theta, x_ref, **extra)
+
+    def _identify(self, meas, theta: float, x_p: float) -> CommandSample:
+        """
+        A sample of the d-axis staircase on the frame of its first sample: no force, the
+        field holds the glider; the estimate, its bridge not yet fitted, would wander.
+        """
+        i_d_ref = self.staircase.step(x_p, theta)
+        th = self.staircase.theta
+        out = self.core.hold(meas.i_ab, th, i_d_ref, 0.0)
+        return self._command(meas.k, out, th, self.staircase.position, start_up=True)
 
     def _reference(self, reference, t: float, x_p: float):
         """The reference at t: the motion (x, v, a) for Zhou's designs, else the value."""

@@ -283,6 +283,13 @@ class FilterpyEkf(_EkfBase):
         self.kf.x = self.kf.x + K * (z - self.kf.x[3])
         self.kf.P = P - np.outer(K, P[3, :])
 
+    def set_resistance(self, R: float, std: float) -> None:
+        """Set the resistance state (ohm) and its 1-sigma, uncorrelated with the rest."""
+        self.kf.x[5] = R
+        self.kf.P[5, :] = 0.0
+        self.kf.P[:, 5] = 0.0
+        self.kf.P[5, 5] = std ** 2
+
     def set_resistance_walk(self, walk: float) -> None:
         """Set the random walk of the resistance state (ohm/sqrt(s)) from the next sample."""
         self.kf.Q[5, 5] = walk ** 2 * self.T_s

@@ -246,6 +246,11 @@ def calibration_samples(cfg: DriveConfig) -> int:
     return int(round(cfg.startup.current_calibration / cfg.drive_T_s))
 
 
+def identification_samples(cfg: DriveConfig) -> int:
+    """Samples of the d-axis staircase after the calibration (estimator and controller)."""
+    return int(round(cfg.startup.bridge_identification / cfg.drive_T_s))
+
+
 def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
     """The drive's EKF + lock monitor for ``cfg`` (graph node and in-process alike)."""
     sensor = None
@@ -254,7 +259,9 @@ def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
                                 cfg.motor.name, cfg.drive_model)
     est = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
                          cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing,
-                         sensor=sensor, calibration_samples=calibration_samples(cfg))
+                         sensor=sensor, calibration_samples=calibration_samples(cfg),
+                         identification=(len(cfg.startup.bridge_identification_levels),
+                                         identification_samples(cfg)))
     if cfg.run.upset_at >= 0.0:
         est.upset = (int(round(cfg.run.upset_at / cfg.inverter.T_s)),
                      cfg.run.upset_angle / 360.0 * cfg.drive_model.pole_period)
@@ -266,7 +273,9 @@ def drive_controller(cfg: DriveConfig) -> DriveController:
     return DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s, cfg.u_max,
                            cfg.startup if cfg.startup.homing else None,
                            resume=cfg.startup.redetect,
-                           calibration_samples=calibration_samples(cfg))
+                           calibration_samples=calibration_samples(cfg),
+                           identification=(cfg.startup.bridge_identification_levels,
+                                           identification_samples(cfg)))
 
 
 def build_blocks(cfg: DriveConfig):
@@ -355,6 +364,8 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
         cmd = controller.step(meas, est, reference)
         if cmd.home_shift is not None:
             estimator.shift(cmd.home_shift)
+        if cmd.hold is not None:
+            estimator.hold(cmd.hold)
         plant.apply(cmd.u_ab, cmd.enabled)
         if cmd.start_up:
             trace.start_up_samples += 1

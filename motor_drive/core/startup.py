@@ -49,6 +49,13 @@ class StartupConfig:
     current_calibration: float = dataclasses.field(default=0.0, metadata=spec(
         's', ge=0.0, le=1.0, doc='first, the output off for this long: the current sensors\' '
         'offsets are the mean of their readings (0: none; beyond the thesis, issue 8)'))
+    bridge_identification: float = dataclasses.field(default=0.0, metadata=spec(
+        's', ge=0.0, le=10.0, doc='after the calibration (and the detection), hold in place '
+        'for this long on a staircase of d-axis currents and fit R and the bridge\'s drop '
+        'to it (estimation.bridge_fit; 0: none; beyond the thesis, issue 8)'))
+    bridge_identification_levels: tuple[float, ...] = dataclasses.field(
+        default=(0.25, 0.5, 1.0, 2.0), metadata=spec(
+            'A', gt=0.0, le=100.0, doc='the staircase\'s d-axis currents, in equal steps'))
     homing: bool = dataclasses.field(default=False, metadata=spec(
         doc='after detection, find the pole pair at the lower end stop (beyond the thesis)'))
     homing_speed: float = dataclasses.field(default=0.2, metadata=spec(

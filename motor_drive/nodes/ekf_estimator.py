@@ -2,8 +2,9 @@
 ekf_estimator: stator-frame EKF (Persson §4.6) on the measurement stream.
 
 Publishes ``estimator_state`` for every measurement k, ``joint_states`` for robot stacks,
-and serves ``~/reset`` (ResetEstimator) and ``~/shift`` (ShiftEstimate, the homing
-correction). With ``startup.redetect`` a lost lock asks ``standstill_detector/detect`` for
+and serves ``~/reset`` (ResetEstimator), ``~/shift`` (ShiftEstimate, the homing
+correction) and ``~/hold`` (HoldPosition, the controller's field hold: core.control.
+field_hold). With ``startup.redetect`` a lost lock asks ``standstill_detector/detect`` for
 a new detection once the glider has had time to come to rest (core.startup.Redetection);
 the estimate of that sample is held until the answer, so the loop stays in lock-step and
 the graph re-detects at the same sample as the in-process runner. A malformed measurement
@@ -16,7 +17,7 @@ import dataclasses
 import time
 
 from motor_drive_msgs.msg import EstimatorState, Measurement, StandstillResult
-from motor_drive_msgs.srv import Detect, ResetEstimator, ShiftEstimate
+from motor_drive_msgs.srv import Detect, HoldPosition, ResetEstimator, ShiftEstimate
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -83,6 +84,7 @@ class EkfEstimatorNode(Node):
         self.create_subscription(Measurement, 'measurement', self.on_measurement, LOCKSTEP)
         self.create_service(ResetEstimator, '~/reset', self.on_reset)
         self.create_service(ShiftEstimate, '~/shift', self.on_shift)
+        self.create_service(HoldPosition, '~/hold', self.on_hold)
         self.detect = self.create_client(Detect, 'standstill_detector/detect')
         if self.redetect is not None:
             self.create_timer(0.25, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -109,6 +111,13 @@ class EkfEstimatorNode(Node):
         self.diag.set(self.diag.level, f'homed: position estimate shifted by '
                       f'{1e3 * request.shift:.2f} mm')
         response.success, response.message = True, 'shifted'
+        return response
+
+    def on_hold(self, request, response):
+        """The controller's field hold began or ended, before the next sample."""
+        held = (request.position, request.position_std) if request.active else ()
+        self.estimator.hold(held)
+        response.success, response.message = True, 'held' if held else 'released'
         return response
 
     def on_standstill(self, msg: StandstillResult) -> None:

@@ -6,7 +6,8 @@ Pairs ``measurement`` k with ``estimator_state`` k, publishes ``voltage_command`
 disabled; ``~/clear_fault`` re-enables it. ``position_command`` (std_msgs/Float64, m)
 overrides the configured reference profile. With ``startup.homing`` the first samples home
 the axis (core.homing); when the stall is found, the estimator's ``~/shift`` applies the
-correction before this node answers that sample, so sample k+1 is estimated homed.
+correction before this node answers that sample, so sample k+1 is estimated homed. The
+field hold (core.control.field_hold) tells ``~/hold`` the same way where it holds.
 """
 
 import dataclasses
@@ -14,19 +15,24 @@ import math
 import time
 
 from motor_drive_msgs.msg import DqCurrents, EstimatorState, Measurement, VoltageCommand
-from motor_drive_msgs.srv import ShiftEstimate
+from motor_drive_msgs.srv import HoldPosition, ShiftEstimate
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
+from motor_drive.core.control.field_hold import FieldHoldConfig
 from motor_drive.core.profiles import make_profile
 from motor_drive.core.scenario import drive_controller
 from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, WARN
 from motor_drive.nodes.params import declare_config, declare_drive_config, read_config
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
+
+# the field hold's state goes on across a re-tune, so its settings may not change under it
+FIELD_HOLD_KEYS = tuple(f'controller.field_hold.{f.name}'
+                        for f in dataclasses.fields(FieldHoldConfig))
 
 __all__ = ['PositionControllerNode', 'PositionControllerSettings', 'main']
 
@@ -56,7 +62,8 @@ class PositionControllerNode(Node):
         # gains, limits and the reference profile may be re-tuned at run time; the
         # feedback source may not: the estimator-status trip depends on it
         self.cfg_class, self.cfg = declare_drive_config(
-            self, writable=('controller.', 'reference.'), read_only=('controller.feedback',))
+            self, writable=('controller.', 'reference.'),
+            read_only=('controller.feedback', *FIELD_HOLD_KEYS))
         self.settings = declare_config(self, PositionControllerSettings,
                                        PositionControllerSettings(), prefix='node.')
         cfg = self.cfg
@@ -69,7 +76,7 @@ class PositionControllerNode(Node):
         self.last_k = -1
         self.estimator_seen = False     # an estimator_state arrived: one was in the graph
         self.last_msgs = None         # answer to a re-sent measurement
-        self.shifting = None          # command held until ~/shift answers (end of homing)
+        self.shifting = None          # command held until ~/shift or ~/hold answers
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.pub_cmd = self.create_publisher(VoltageCommand, 'voltage_command', LOCKSTEP)
         self.pub_dq = self.create_publisher(DqCurrents, 'dq_currents', LOCKSTEP)
@@ -81,6 +88,7 @@ class PositionControllerNode(Node):
                                  STATUS)
         self.create_service(Trigger, '~/clear_fault', self.on_clear_fault)
         self.shift_client = self.create_client(ShiftEstimate, 'ekf_estimator/shift')
+        self.hold_client = self.create_client(HoldPosition, 'ekf_estimator/hold')
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, '
@@ -92,7 +100,8 @@ class PositionControllerNode(Node):
         old = self.controller
         self.controller = drive_controller(self.cfg)
         # the latched fault, the scenario clock, a homing move and the offsets go on
-        for name in ('fault', 'estimator_fault', 't0', 'homing', 'homings', 'offsets'):
+        for name in ('fault', 'estimator_fault', 't0', 'homing', 'homings', 'offsets',
+                     'staircase', 'hold'):
             setattr(self.controller, name, getattr(old, name))
         self.reference = make_profile(self.cfg.reference)
         self.diag.set(self.diag.level, f're-tuned: i_max {self.cfg.controller.i_max} A, '
@@ -173,31 +182,40 @@ class PositionControllerNode(Node):
         elif self.diag.message.startswith('waiting'):
             self.diag.set(OK, f'estimator_state k={k} arrived')
         if cmd.home_shift is not None:
-            self.shift_estimate(cmd, meas.t)
+            self.tell_estimator(cmd, meas.t, self.shift_client,
+                                ShiftEstimate.Request(shift=cmd.home_shift), 'homing correction',
+                                f'homed in {self.controller.homing.duration:.3f} s: estimate '
+                                f'shifted by {1e3 * cmd.home_shift:.2f} mm')
+        elif cmd.hold is not None:
+            req = HoldPosition.Request(active=bool(cmd.hold))
+            if cmd.hold:
+                req.position, req.position_std = cmd.hold
+            self.tell_estimator(cmd, meas.t, self.hold_client, req, 'field hold',
+                                f'field hold at {1e3 * req.position:.3f} mm' if cmd.hold
+                                else 'field hold released')
         else:
             self.publish(cmd, meas.t)
 
-    def shift_estimate(self, cmd, t: float) -> None:
-        """End of homing at sample k: shift the estimate, then answer k (lock-step order)."""
-        if not self.shift_client.service_is_ready():
-            self.fail_homing(cmd.k, t, 'ekf_estimator/shift not available')
+    def tell_estimator(self, cmd, t: float, client, request, what: str, done: str) -> None:
+        """Call the estimator's service first, then answer k (lock-step order)."""
+        if not client.service_is_ready():
+            self.fail_estimator_call(cmd.k, t, what, f'{client.srv_name} not available')
             return
         self.shifting = cmd
-        future = self.shift_client.call_async(ShiftEstimate.Request(shift=cmd.home_shift))
-        future.add_done_callback(lambda f: self.on_shifted(f, cmd, t))
+        future = client.call_async(request)
+        future.add_done_callback(lambda f: self.on_told(f, cmd, t, what, done))
 
-    def on_shifted(self, future, cmd, t: float) -> None:
+    def on_told(self, future, cmd, t: float, what: str, done: str) -> None:
         self.shifting = None
         resp = future.result()
         if resp is None or not resp.success:
-            self.fail_homing(cmd.k, t, resp.message if resp else 'no answer')
+            self.fail_estimator_call(cmd.k, t, what, resp.message if resp else 'no answer')
             return
-        self.diag.set(self.diag.level, f'homed in {self.controller.homing.duration:.3f} s: '
-                      f'estimate shifted by {1e3 * cmd.home_shift:.2f} mm')
+        self.diag.set(self.diag.level, done)
         self.publish(cmd, t)
 
-    def fail_homing(self, k: int, t: float, reason: str) -> None:
-        self.controller.trip(f'homing correction refused: {reason}')
+    def fail_estimator_call(self, k: int, t: float, what: str, reason: str) -> None:
+        self.controller.trip(f'{what} refused: {reason}')
         self.diag.set(ERROR, f'output disabled: {self.controller.fault}')
         self.publish(self.controller.disabled(k), t)
 

@@ -9,8 +9,8 @@ import pytest
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.loads import LoadConfig
-from motor_drive.core.scenario import (build_blocks, calibration_samples, load_scenario,
-                                      run_in_process)
+from motor_drive.core.scenario import (build_blocks, calibration_samples,
+                                      identification_samples, load_scenario, run_in_process)
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.scenarios import resolve_scenario
 
@@ -117,21 +117,86 @@ def test_load_feedforward_holds_against_a_table_load_with_friction():
     assert abs(x - 0.05) <= 0.3e-3
 
 
-@pytest.mark.parametrize('hold_and_slow_walk', [True, False])
-def test_homing_with_the_resistance_state_on_the_real_motor(hold_and_slow_walk):
+@pytest.mark.parametrize('slow_walk', [True, False])
+def test_homing_with_the_resistance_state_on_the_real_motor(slow_walk):
     """
-    MAM + homing + L-E2 on the real motor with the R-state EKF. With the profile's 50 ms
-    d-axis hold and slow R walk while homing, correct motion (thesis L-E2: <= 1 mm); with
-    neither, R trades against the speed at the stall and the angle is lost.
+    MAM + homing + L-E2 on the real motor with the R-state EKF. With the profile's slow R
+    walk, correct motion (thesis L-E2: <= 1 mm); with a fast walk while homing, R trades
+    against the speed at the stall (R i_q and the EMF share the q axis): the angle is lost.
     """
-    over = {} if hold_and_slow_walk else {'startup': {'homing_hold': 0.0},
-                                          'ekf': {'resistance_walk_homing': 150.0}}
-    cfg = load_scenario(resolve_scenario('l_e2_startup'), over or None, profile='real_motor')
+    over = None if slow_walk else {'ekf': {'resistance_walk_homing': 150.0}}
+    cfg = load_scenario(resolve_scenario('l_e2_startup'), over, profile='real_motor')
     tr = run_in_process(cfg)
     lost = bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
-    if hold_and_slow_walk:
+    if slow_walk:
         assert tr.startup.ok and not lost
         assert abs(tr['x_true'][-1] - tr['x_ref'][-1]) <= 1e-3
+    else:
+        assert lost
+
+
+def test_the_bridge_identification_finds_the_plants_bridge_and_resistance():
+    """
+    The real-motor start: the output off for the offsets, then the d-axis staircase. The fit
+    finds what the plant was configured with, which the drive was not told (it assumes
+    1.6 V per leg fading at 0.1 A): u_dc t_d / T_s + V_device = 1.8 V per leg, fading at
+    0.05 A, and the winding's R at 40 degC (copper's law); the glider stays in place.
+    """
+    cfg = load_scenario(resolve_scenario('l_e2'), profile='real_motor')
+    plant, estimator, controller, reference = build_blocks(cfg)
+    n = calibration_samples(cfg) + identification_samples(cfg)
+    for _ in range(n):
+        meas = plant.measure()
+        cmd = controller.step(meas, estimator.step(meas), reference)
+        assert cmd.start_up
+        plant.apply(cmd.u_ab, cmd.enabled)
+        plant.advance()
+    inst = cfg.plant
+    assert estimator.bridge_drop == pytest.approx(
+        inst.inverter_drop(cfg.inverter.u_dc, cfg.inverter.T_s), abs=0.1)
+    assert estimator.bridge_fade == pytest.approx(inst.dead_time_current, rel=0.3)
+    th = inst.thermal
+    R_true = cfg.motor.R * inst.R * (1.0 + th.alpha * (plant.truth().winding_temperature -
+                                                       th.T_ref))
+    assert estimator.ekf.x_list()[5] == pytest.approx(R_true, rel=0.02)
+    assert abs(plant.truth().position - cfg.run.x0) < 0.3e-3
+    assert estimator.monitor.locked
+
+
+def test_an_identification_that_makes_no_sense_is_refused_by_name():
+    """
+    A winding 90 x what the drive was told (a wrong motor file, a failing connection): the
+    fit's R is out of the plausible range, the estimator declares why and the controller
+    never enables the output.
+    """
+    cfg = load_scenario(resolve_scenario('l_e2'), {'plant': {'R': 25.0},
+                                                   'model_error': {'R': 0.3}},
+                        profile='real_motor')
+    plant, estimator, controller, reference = build_blocks(cfg)
+    for _ in range(calibration_samples(cfg) + identification_samples(cfg) + 10):
+        meas = plant.measure()
+        est = estimator.step(meas)
+        cmd = controller.step(meas, est, reference)
+        plant.apply(cmd.u_ab, cmd.enabled)
+        plant.advance()
+    assert est.fault.startswith('bridge identification failed: R = ')
+    assert not cmd.enabled and 'bridge identification failed' in controller.fault
+
+
+@pytest.mark.parametrize('identify', [True, False])
+def test_the_held_step_on_the_real_motor_needs_the_identified_bridge(identify):
+    """
+    The 30 -> 50 mm step against a 20 N spring, held 1.9 s, on the real motor. Without the
+    fit the drive's bridge model is 0.2 V per leg short: at the stall that reads as a speed
+    of about 30 mm/s (the error on the q axis over K_m), and the angle is lost within a
+    pole period; with it, the lock holds and the glider ends within 1 mm.
+    """
+    over = None if identify else {'startup': {'bridge_identification': 0.0}}
+    cfg = load_scenario(resolve_scenario('l_hold_load'), over, profile='real_motor')
+    tr = run_in_process(cfg)
+    lost = bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
+    if identify:
+        assert not lost and abs(tr['x_true'][-1] - 0.05) <= 1e-3
     else:
         assert lost
 

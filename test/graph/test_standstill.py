@@ -23,7 +23,7 @@ NEAR_STOP = 0.0069   # m: a start 6.9 mm above the lower end stop
 @pytest.mark.parametrize('profile', ['exact', 'real_motor'])
 def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id, profile):
     # x0 near the stop keeps the homing short: the graph runs ~30 samples/s on a busy machine;
-    # the real motor adds the 50 ms hold and the estimator's homing walk of the R state
+    # the real motor adds the offset calibration and the d-axis staircase (bridge fit)
     cfg = load_scenario(resolve_scenario('l_e2_startup'), {'run': {'duration': 0.05,
                                                                    'x0': NEAR_STOP}}, profile)
     summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)

@@ -117,6 +117,30 @@ def test_the_hybrid_stepper_runs_through_the_same_nodes(tmp_path, domain_id):
                                    err_msg=name)
 
 
+def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, domain_id):
+    """
+    Issue 8: the real-motor start (offset calibration, d-axis staircase, the bridge fitted
+    in the estimator node) and a field hold that begins (0.2 s into the run) and ends (at
+    0.25 s, the next step), told to the estimator by ~/hold before the sample is answered:
+    the in-process trajectory to 1e-12.
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'), {
+        'run': {'duration': 0.27},
+        'reference': {'kind': 'multi_step', 'positions': [0.03, 0.05], 'period': 0.25}},
+        'real_motor')
+    assert cfg.startup.bridge_identification > 0 and cfg.controller.field_hold.enabled
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    graph = read_trace(tmp_path / 'bag')
+    local = run_in_process(cfg)
+    held = local['i_dq_ref'][:, 0] == cfg.controller.field_hold.current
+    assert held.any() and not held[-1]          # the hold began and ended
+    assert graph.start_up_samples == local.start_up_samples
+    for name in ('x_hat', 'R_hat', 'x_true', 'u_ab'):
+        np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+
+
 def test_zhous_drive_on_the_low_cost_sensor_runs_through_the_same_nodes(tmp_path, domain_id):
     """
     Issue 10 §5: Table 5.1 row 7 (design iii + friction compensation on the MRPS through

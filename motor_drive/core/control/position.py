@@ -8,6 +8,7 @@ decoupling feed-forward of (6.35), Park transform through the estimated angle.
 import dataclasses
 
 from motor_drive.core.config import check_fields, spec
+from motor_drive.core.control.field_hold import FieldHoldConfig
 from motor_drive.core.control.lq import lq_gains, position_plant
 from motor_drive.core.control.output import ControlOutput
 from motor_drive.core.control.pi import PiController
@@ -88,9 +89,16 @@ class ControllerConfig:
             'designs (i)-(iv); the reference is a position (m or rad) or a speed (m/s or rad/s)'))
     speed: SpeedPiConfig = SpeedPiConfig()
     pid: PidPositionConfig = PidPositionConfig()
+    field_hold: FieldHoldConfig = FieldHoldConfig()
 
     def __post_init__(self) -> None:
         check_fields(self)
+        hold = self.field_hold
+        if hold.enabled and self.design != 'lq_position':
+            raise ConfigError(f'field_hold needs design = lq_position, not {self.design!r}')
+        if hold.enabled and hold.current > self.i_max:
+            raise ConfigError(f'field_hold.current = {hold.current} A must be <= i_max = '
+                              f'{self.i_max} A')
         if self.hold_current > self.i_max:
             raise ConfigError(f'hold_current = {self.hold_current} A must be <= i_max = '
                               f'{self.i_max} A')
@@ -135,24 +143,39 @@ class PositionController:
         self.pi_q.reset()
         self._saturated = False
 
+    def force_reference(self, v_p: float, x_p: float, x_ref: float, load: float = 0.0) -> float:
+        """The i_q reference (A) of Persson (6.47), with the load feed-forward, saturated."""
+        mp, cfg = self.model, self.cfg
+        # Persson (6.47): i_q_ref = -K_q [v, x] + K_r r, saturated at the current limit
+        i_q_ref = -self.K_q[0] * v_p - self.K_q[1] * x_p + self.K_r * x_ref
+        if cfg.load_feedforward:
+            # Persson (6.21): m dv/dt = 3/2 K_m i_q - K_f v - F_L; cancel F_L
+            i_q_ref += load / mp.force_constant
+        return min(max(i_q_ref, -cfg.i_max), cfg.i_max)
+
     def step(self, i_ab: tuple, theta_e: float, v_p: float, x_p: float,
              x_ref: float, load: float = 0.0) -> ControlOutput:
         """
         Return the voltage command for measured currents and the (estimated) state; ``load``
         is the estimated load force F_L (N), used with ``load_feedforward``.
         """
-        mp, cfg = self.model, self.cfg
+        cfg = self.cfg
         i_d, i_q = park(i_ab[0], i_ab[1], theta_e)
-        # Persson (6.47): i_q_ref = -K_q [v, x] + K_r r, saturated at the current limit
-        i_q_ref = -self.K_q[0] * v_p - self.K_q[1] * x_p + self.K_r * x_ref
-        if cfg.load_feedforward:
-            # Persson (6.21): m dv/dt = 3/2 K_m i_q - K_f v - F_L; cancel F_L
-            i_q_ref += load / mp.force_constant
-        i_q_ref = min(max(i_q_ref, -cfg.i_max), cfg.i_max)
+        i_q_ref = self.force_reference(v_p, x_p, x_ref, load)
         # Persson (6.46), with |i_q| (erratum): lock the glider near the target
         i_d_ref = 0.0
         if abs(x_ref - x_p) < cfg.hold_window:
             i_d_ref = max(0.0, cfg.hold_current - abs(i_q))
+        return self._current_loop(i_d, i_q, theta_e, v_p, i_d_ref, i_q_ref)
+
+    def hold(self, i_ab: tuple, theta: float, i_d_ref: float, i_q_ref: float) -> ControlOutput:
+        """The current loops alone on a frame frozen at ``theta`` (field_hold): at rest."""
+        i_d, i_q = park(i_ab[0], i_ab[1], theta)
+        return self._current_loop(i_d, i_q, theta, 0.0, i_d_ref, i_q_ref)
+
+    def _current_loop(self, i_d: float, i_q: float, theta_e: float, v_p: float,
+                      i_d_ref: float, i_q_ref: float) -> ControlOutput:
+        mp = self.model
         w_L = mp.L * mp.p * v_p
         # Persson (6.41): u_d = F_d(i_d_ref - i_d) - L p v i_q
         u_d = self.pi_d.output(i_d_ref - i_d, self._saturated) - w_L * i_q

@@ -1,0 +1,83 @@
+"""
+Holding at rest on a current vector fixed in the stator frame, as a stepper holds (issue 8).
+
+At rest the EMF carries no position (Persson §4.10), so any voltage the drive's model misses
+(a bridge loss, a resistance, a sensor gain) reads as a speed: the estimate creeps, and the
+position loop, which follows the estimate, drags the glider along, 8 mm per 0.06 V q-axis
+error and second on the ETEL motor (error / K_m). Persson's locking current (6.46) does not
+stop this: its d axis turns with the estimated angle. Here, once the approach has settled,
+the current vector is frozen in the stator frame with a d-axis current added: the glider
+sits in the field's well (stiffness 3/2 K_m p i_d, 3.4 kN/m at 1.5 A), where it is, whatever
+the estimate does; and the estimator is told that it is held there (``DriveEstimator.hold``).
+The hold ends when the reference moves.
+"""
+
+import dataclasses
+import math
+
+from motor_drive.core.config import check_fields, spec
+
+__all__ = ['FieldHoldConfig', 'FieldHold']
+
+
+@dataclasses.dataclass(frozen=True)
+class FieldHoldConfig:
+    """When the drive freezes its current vector at rest, and with what locking current."""
+
+    enabled: bool = dataclasses.field(default=False, metadata=spec(
+        doc='beyond the thesis: hold at rest on a stator-fixed current vector'))
+    settle_time: float = dataclasses.field(default=0.02, metadata=spec(
+        's', gt=0.0, le=10.0, doc='the reference constant and the approach settled this long'))
+    window: float = dataclasses.field(default=1e-4, metadata=spec(
+        'm', gt=0.0, le=1.0, doc='settled: |r - x_hat| below this ...'))
+    speed: float = dataclasses.field(default=5e-3, metadata=spec(
+        'm/s', gt=0.0, le=10.0, doc='... and |v_hat| below this'))
+    current: float = dataclasses.field(default=1.5, metadata=spec(
+        'A', gt=0.0, le=100.0, source='Persson (6.46)',
+        doc='d-axis locking current added to the held force current'))
+    position_std: float = dataclasses.field(default=2e-5, metadata=spec(
+        'm', gt=0.0, le=1.0, doc='how well the estimator is told the held position'))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+class FieldHold:
+    """
+    The hold's state machine: following the estimate, or holding a frozen current vector.
+
+    ``step`` returns 'enter' on the sample the hold begins, 'leave' on the one it ends,
+    else ''; while ``active``, ``theta``, ``i_d_ref`` and ``i_q_ref`` are the frozen vector.
+    """
+
+    def __init__(self, cfg: FieldHoldConfig, T_s: float) -> None:
+        self.cfg = cfg
+        self.n_settle = max(1, round(cfg.settle_time / T_s))
+        self.reset()
+
+    def reset(self) -> None:
+        """Follow the estimate again (after a fault, or before enabling)."""
+        self.active = False
+        self.count = 0
+        self.x_ref = math.nan
+        self.position = self.theta = self.i_d_ref = self.i_q_ref = math.nan
+
+    def step(self, x_ref: float, x_p: float, v_p: float, theta: float, i_q: float) -> str:
+        """Update with sample k's reference, estimate and the loop's force current i_q (A)."""
+        if self.active:
+            if x_ref == self.x_ref:
+                return ''
+            self.reset()
+            self.x_ref = x_ref
+            return 'leave'
+        c = self.cfg
+        settled = x_ref == self.x_ref and abs(x_ref - x_p) < c.window and abs(v_p) < c.speed
+        self.count = self.count + 1 if settled else 0
+        self.x_ref = x_ref
+        if self.count < self.n_settle:
+            return ''
+        # the force current that balances the load where the glider is now, plus the lock
+        self.active = True
+        self.position, self.theta = x_p, theta
+        self.i_d_ref, self.i_q_ref = c.current, i_q
+        return 'enter'

@@ -1,0 +1,69 @@
+"""
+The field hold (core.control.field_hold): at rest the drive freezes its current vector.
+
+References: the field's restoring force in closed form, 3/2 K_m i_d sin(p dx) (the force
+law of (6.21) on a stator-fixed current), and the issue's 0.3 mm static error -- not our
+own output.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from motor_drive.core.control.field_hold import FieldHold, FieldHoldConfig
+from motor_drive.core.errors import ConfigError
+from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.tools.scenarios import resolve_scenario
+
+HOLD = {'field_hold.enabled': True}
+
+
+def test_the_hold_begins_once_settled_and_ends_when_the_reference_moves():
+    """The state machine alone: settle_time of settled samples, then frozen; a new r ends it."""
+    T_s = 1e-4
+    hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s), T_s)
+    events = [hold.step(0.05, 0.05 + 0.5e-4, 1e-3, 0.3, 1.2) for _ in range(11)]
+    assert events == [''] * 10 + ['enter']
+    assert hold.active and (hold.position, hold.theta, hold.i_q_ref) == (0.05 + 0.5e-4, 0.3, 1.2)
+    assert hold.step(0.05, 0.06, 1.0, 2.0, 0.0) == ''       # held: the estimate is not read
+    assert hold.step(0.08, 0.05, 0.0, 0.3, 1.2) == 'leave' and not hold.active
+    # an approach that is not settled never freezes
+    assert {hold.step(0.08, 0.079, 0.0, 0.0, 0.0) for _ in range(50)} == {''}
+
+
+def test_the_hold_needs_the_lq_design():
+    with pytest.raises(ConfigError, match='field_hold needs design = lq_position'):
+        load_scenario(resolve_scenario('h1'), {'controller': HOLD})
+
+
+@pytest.mark.parametrize('step', [1.0, 2.0, 4.0])
+def test_a_load_step_on_the_held_glider_moves_it_as_the_field_law_says(step):
+    """
+    Held at 50 mm (no spring), a load step of 1-4 N: the glider settles where the field's
+    force balances it, 3/2 K_m i_d sin(p dx) = dF (0.29 mm per N at the 1.5 A lock).
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'), {
+        'run': {'duration': 1.2}, 'controller': HOLD,
+        'load': {'spring_k': 0.0, 'step_time': 0.8, 'step_peak': step, 'step_level': step}})
+    tr = run_in_process(cfg)
+    t, x = tr['t'], tr['x_true']
+    before, after = x[(t > 0.7) & (t < 0.8)].mean(), x[t > 1.1].mean()
+    mp, i_d = cfg.drive_model, cfg.controller.field_hold.current
+    expected = math.asin(step / (1.5 * mp.K_m * i_d)) / mp.p
+    assert before - after == pytest.approx(expected, rel=0.03)
+
+
+@pytest.mark.parametrize('hold', [False, True])
+def test_the_hold_keeps_the_glider_where_the_estimate_would_creep(hold):
+    """
+    The 30 -> 50 mm step against a 20 N spring, held 1.9 s: following the estimate, which
+    creeps at rest (Persson §4.10), the glider ends beyond the issue's 0.3 mm; on the frozen
+    vector within it.
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'),
+                        {'controller': {'field_hold.enabled': hold}})
+    tr = run_in_process(cfg)
+    assert not np.any(tr['status'] == 2)
+    error = abs(tr['x_true'][-1] - 0.05)
+    assert (error <= 0.3e-3) == hold
