@@ -190,6 +190,7 @@
       homing_speed: 0.2
       homing_current: 1.5
       homing_timeout: 4.0
+      homing_stall_load: 0.5
       homing_hold: 0.0
       redetect: false
       redetect_attempts: 5

@@ -323,7 +323,7 @@ class DriveController:
         if self.staircase.active and not self.fault:
             return self._identify(meas, theta, x_p)
         if self.homing_active:
-            return self._home(meas, theta, v_p, x_p)
+            return self._home(meas, theta, v_p, x_p, load)
         if self.t0 is None:
             self.t0 = meas.t
         ref = self._reference(reference, meas.t - self.t0, x_p)
@@ -372,9 +372,10 @@ class DriveController:
             return reference.motion(t)
         return (reference(t, x_p), 0.0, 0.0)
 
-    def _home(self, meas, theta: float, v_p: float, x_p: float) -> CommandSample:
+    def _home(self, meas, theta: float, v_p: float, x_p: float,
+              load: float) -> CommandSample:
         h = self.homing
-        out = h.step(meas.i_ab, theta, v_p, x_p)
+        out = h.step(meas.i_ab, theta, v_p, x_p, load)
         if h.active:
             return self._command(meas.k, out, theta, h.x_ref, start_up=True)
         if not h.ok:

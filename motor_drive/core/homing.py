@@ -3,9 +3,13 @@ Sensorless homing: find the pole pair at the lower end stop (beyond the thesis).
 
 MAM and DC alignment know theta_e, but not which electrical period the glider is in. The
 end stop is an index (Persson §4.9 asks for one): drive towards it at ``homing_speed`` with
-``homing_current``, detect the stall (the position estimate moved less than 40 um in the
-last 20 ms, i.e. a mean speed below 2 mm/s, while the reference is beyond the stop), then
-shift the estimate by the whole periods that put it on x_min. A whole-period shift leaves
+``homing_current``, detect the stall while the reference is beyond the estimate (the
+position estimate moved less than 40 um in the last 20 ms, i.e. a mean speed below 2 mm/s,
+or the load estimate carried at least half the push all along), then shift the estimate by
+the whole periods that put it on x_min. The load rule is for the estimate that creeps at the
+stall: any q-axis voltage the model misses reads as a speed there (0.1 V: 13 mm/s), but the
+force balance of the EKF's model, m dv/dt = 3/2 K_m i_q - K_f v - F_L, puts the push on the
+load whatever the speed estimate does. A whole-period shift leaves
 theta_e, and so the EKF's dynamics, unchanged. With ``homing_hold`` the move starts after a
 hold in place on the d-axis locking current (6.46): an EKF resistance state converges while
 R i_d and the EMF (on q) are apart, before the stall puts R i_q on the EMF's axis.
@@ -60,8 +64,12 @@ class Homing:
         self.reason = ''
         self.shift = 0.0
 
-    def step(self, i_ab, theta_e: float, v_hat: float, x_hat: float) -> ControlOutput:
-        """Return the command of this sample; end the move on a stall or the timeout."""
+    def step(self, i_ab, theta_e: float, v_hat: float, x_hat: float,
+             load: float = 0.0) -> ControlOutput:
+        """
+        Return the command of this sample; end the move on a stall or the timeout. ``load``
+        is the EKF's load estimate F_L (N).
+        """
         self.samples += 1
         if self.x_ref is None:
             self.x_ref = x_hat
@@ -71,7 +79,7 @@ class Homing:
         self.x_ref = max(self.x_ref - self.cfg.homing_speed * self.T_s, x_hat - LEAD_MAX)
         out = self.core.step(i_ab, theta_e, v_hat, x_hat, self.x_ref)
         if self.x_ref < x_hat - PUSHING:
-            self.window.append(x_hat)
+            self.window.append((x_hat, load))
         else:
             self.window.clear()
         if self.stalled():
@@ -82,9 +90,16 @@ class Homing:
         return out
 
     def stalled(self) -> bool:
-        """Pushing for the whole window, and moved less than STALL_SPEED * STALL_TIME."""
-        return (len(self.window) == self.window.maxlen
-                and abs(self.window[-1] - self.window[0]) < STALL_SPEED * STALL_TIME)
+        """
+        Pushing for the whole window, and moved less than STALL_SPEED * STALL_TIME or held
+        off by a load of at least ``homing_stall_load`` of the push (towards -x: F_L < 0)
+        all along.
+        """
+        if len(self.window) < self.window.maxlen:
+            return False
+        still = abs(self.window[-1][0] - self.window[0][0]) < STALL_SPEED * STALL_TIME
+        push = self.cfg.homing_stall_load * self.model.force_constant * self.cfg.homing_current
+        return still or (push > 0.0 and all(load <= -push for _, load in self.window))
 
     def finish(self, ok: bool, reason: str, shift: float = 0.0) -> None:
         self.active, self.ok, self.reason, self.shift = False, ok, reason, shift

@@ -63,6 +63,10 @@ class StartupConfig:
     homing_current: float = dataclasses.field(default=1.5, metadata=spec(
         'A', gt=0.0, le=100.0, doc='current limit while homing (pushes on the stop)'))
     homing_timeout: float = dataclasses.field(default=4.0, metadata=spec('s', gt=0.0, le=600.0))
+    homing_stall_load: float = dataclasses.field(default=0.5, metadata=spec(
+        '', ge=0.0, le=1.0, doc='a stall is also a load estimate of at least this part of the '
+        'push 3/2 K_m homing_current over the window: the estimate may creep at the stop '
+        '(core.homing; 0: the speed rule alone)'))
     homing_hold: float = dataclasses.field(default=0.0, metadata=spec(
         's', ge=0.0, le=10.0, doc='before the homing move, hold in place on the d-axis '
         'locking current: no force, so a resistance state sees R i_d apart from the EMF '

@@ -201,6 +201,29 @@ def test_the_held_step_on_the_real_motor_needs_the_identified_bridge(identify):
         assert lost
 
 
+@pytest.mark.parametrize('load_rule', [True, False])
+def test_a_stall_is_found_by_its_load_where_the_estimate_creeps(load_rule):
+    """
+    A random motor of the start-up Monte Carlo (R 1.43 x Table 6.1, K_m -8 %) homing on the
+    lower stop: at the stall the q-axis voltage the model still misses (0.1 V) reads as a
+    speed of about 15 mm/s, so the speed rule (2 mm/s) never sees the stall and the angle is
+    lost; the EKF's load estimate carries the push all along, and with the load rule the
+    stall is found and L-E2 moves correctly.
+    """
+    factors = {'R': 1.434, 'L': 0.989, 'K_m': 0.921, 'K_f': 0.972, 'm': 1.067}
+    over = {'plant': factors, 'run': {'x0': 0.03267, 'seed': 1954474790}}
+    if not load_rule:
+        over['startup'] = {'homing_stall_load': 0.0}
+    cfg = load_scenario(resolve_scenario('l_e2_startup'), over, profile='real_motor')
+    tr = run_in_process(cfg)
+    lost = not tr.n or bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
+    if load_rule:
+        assert tr.startup.ok and not lost
+        assert abs(tr['x_true'][-1] - tr['x_ref'][-1]) <= 1e-3
+    else:
+        assert lost
+
+
 @pytest.mark.parametrize('scenario, offsets', [('l_e2', (0.2, -0.15, 0.1)),
                                                ('h1', (0.1, -0.1))])
 def test_the_power_on_calibration_measures_the_current_sensor_offsets(scenario, offsets):
@@ -237,11 +260,14 @@ def test_a_hot_motor_homes_only_with_the_offsets_calibrated(calibrate):
     on top) from MAM + homing: the sensors' 10-20 mA offsets are a stator-fixed R c error,
     read as speed at the stall (the EMF carries no angle there), so uncalibrated the
     estimate creeps along the stop and the angle is lost; calibrated, L-E2 moves correctly.
+    The stall's load rule, which finds the stall despite the creep, is off here: it is the
+    other cure (test_a_stall_is_found_by_its_load_where_the_estimate_creeps).
     """
     factors = {'R': 1.436, 'L': 1.012, 'K_m': 1.095, 'K_f': 0.947, 'm': 0.937}
-    over = {'plant': factors, 'run': {'x0': 0.0289, 'seed': 581782593}}
+    over = {'plant': factors, 'run': {'x0': 0.0289, 'seed': 581782593},
+            'startup': {'homing_stall_load': 0.0}}
     if not calibrate:
-        over['startup'] = {'current_calibration': 0.0}
+        over['startup']['current_calibration'] = 0.0
     cfg = load_scenario(resolve_scenario('l_e2_startup'), over, profile='real_motor')
     tr = run_in_process(cfg)
     lost = not tr.n or bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
