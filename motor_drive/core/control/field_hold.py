@@ -7,7 +7,7 @@ position loop, which follows the estimate, drags the glider along, 8 mm per 0.06
 error and second on the ETEL motor (error / K_m). Persson's locking current (6.46) does not
 stop this: its d axis turns with the estimated angle. Here, once the approach has settled,
 the current vector is frozen in the stator frame with a d-axis current added: the glider
-sits in the field's well (stiffness 3/2 K_m p i_d, 3.4 kN/m at 1.5 A), where it is, whatever
+sits in the field's well (stiffness 3/2 K_m p i_d, 3.5 kN/m at 1.5 A), where it is, whatever
 the estimate does; and the estimator is told that it is held there (``DriveEstimator.hold``).
 The hold ends when the reference moves.
 """

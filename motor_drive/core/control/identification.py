@@ -7,9 +7,9 @@ as good as the datasheet. On the ETEL motor a bridge 0.1 V per leg worse than th
 assumes already reads as a speed of 17 mm/s at a stall (the error on the q axis / K_m), and
 the held step against a spring loses the angle (README "Robustness"). At rest, d-axis
 currents of several sizes give no force and no EMF, and they set R i (linear in the
-current) apart from the bridge loss (saturated at a few fade currents): the EKF's resistance
-and bridge states (``ekf.estimate_bridge``) converge on these steps, and both may then walk
-slowly, as a winding heats.
+current) apart from the bridge loss (saturated beyond a few fade currents): the estimator
+fits both to these steps (``estimation.bridge_fit``), and the EKF's resistance state may
+then walk as slowly as a winding heats.
 """
 
 __all__ = ['DAxisStaircase']

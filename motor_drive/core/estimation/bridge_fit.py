@@ -7,7 +7,7 @@ alpha-beta loss of the bridge per volt of per-leg drop (``inverter.inverter_volt
 against each phase current's sign, faded near zero). R i grows with the current, U s(i) does
 not, so the steps' mean voltages and currents give R and U by linear least squares, and the
 fade current of s (how the loss fades near zero current) by a search around it. Taken
-on the settled second half of each step (L/R = 0.23 ms on the ETEL motor, steps of 25 ms).
+on the settled second half of each step (L/R = 0.23 ms on the ETEL motor, steps of 20 ms).
 
 Persson's EKF could in principle learn both as states, but its measurement covariance
 (R2 = 100 A^2, (6.24)) makes each sample nearly worthless: a bridge state moved 0.05 of 0.2 V
