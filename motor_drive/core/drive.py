@@ -97,6 +97,9 @@ class DriveEstimator:
 
     def hold(self, held: tuple) -> None:
         """The controller froze its current vector here, (position m, std m), or () no more."""
+        if held and not (math.isfinite(held[0]) and math.isfinite(held[1]) and held[1] > 0.0):
+            raise ConfigError(f'field hold at {held[0]} m with 1-sigma {held[1]} m: the '
+                              f'position must be finite and the 1-sigma finite and > 0')
         self.held = tuple(held)
 
     def shift(self, dx: float) -> None:

@@ -116,7 +116,12 @@ class EkfEstimatorNode(Node):
     def on_hold(self, request, response):
         """The controller's field hold began or ended, before the next sample."""
         held = (request.position, request.position_std) if request.active else ()
-        self.estimator.hold(held)
+        try:
+            self.estimator.hold(held)
+        except ConfigError as exc:
+            response.success, response.message = False, str(exc)
+            self.diag.set(ERROR, f'hold refused: {exc}')
+            return response
         response.success, response.message = True, 'held' if held else 'released'
         return response
 

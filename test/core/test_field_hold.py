@@ -13,7 +13,7 @@ import pytest
 
 from motor_drive.core.control.field_hold import FieldHold, FieldHoldConfig
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.scenario import drive_estimator, load_scenario, run_in_process
 from motor_drive.tools.scenarios import resolve_scenario
 
 HOLD = {'field_hold.enabled': True}
@@ -30,6 +30,15 @@ def test_the_hold_begins_once_settled_and_ends_when_the_reference_moves():
     assert hold.step(0.08, 0.05, 0.0, 0.3, 1.2) == 'leave' and not hold.active
     # an approach that is not settled never freezes
     assert {hold.step(0.08, 0.079, 0.0, 0.0, 0.0) for _ in range(50)} == {''}
+
+
+@pytest.mark.parametrize('held', [(math.nan, 2e-5), (0.05, 0.0), (0.05, math.inf)])
+def test_a_hold_request_that_makes_no_sense_is_refused(held):
+    """~/hold is a service anyone may call: a NaN position or a zero 1-sigma is refused."""
+    estimator = drive_estimator(load_scenario(resolve_scenario('l_hold_load')))
+    with pytest.raises(ConfigError, match='field hold at'):
+        estimator.hold(held)
+    assert estimator.held == ()
 
 
 def test_the_hold_needs_the_lq_design():
