@@ -86,6 +86,7 @@ class DriveEstimator:
                               '= true')
         # the drive's model of its bridge: V per leg, fading as tanh(i / fade)
         self.bridge_drop, self.bridge_fade = ekf.inverter_drop, ekf.inverter_fade
+        self._id_start = None     # (x_hat m, its 1-sigma m, theta_e rad) when the steps began
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
         self.homing_pending = homing
