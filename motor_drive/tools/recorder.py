@@ -4,6 +4,7 @@ import os
 import signal
 import struct
 import sys
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -56,6 +57,42 @@ def finished_at(cdr: bytes):
 
 def _on_sigterm(_signum, _frame):
     raise KeyboardInterrupt
+
+
+class BackgroundSpin:
+    """
+    Spin an executor in its own thread at a lower priority until stopped.
+
+    The loop is latency-bound on 2 cores: the nodes run first and the recorder's keep-all
+    queues let it catch up while the loop waits (nothing is dropped). Linux niceness is per
+    thread, so the caller's priority, and that of the processes it starts later (the next
+    run of a test session), stay as they were.
+    """
+
+    def __init__(self, executor, niceness: int = 10) -> None:
+        self.error = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(executor, niceness),
+                                        name='recorder-spin', daemon=True)
+        self._thread.start()
+
+    def _run(self, executor, niceness: int) -> None:
+        os.nice(niceness)
+        try:
+            while not self._stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        except BaseException as exc:   # re-raised by wait() in the caller's thread
+            self.error = exc
+
+    def wait(self, seconds: float) -> None:
+        """Sleep in the caller's thread (signals arrive there); raise what the spin raised."""
+        if self.error is not None:
+            raise self.error
+        time.sleep(seconds)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
 
 
 def spin_until(executor, done, timeout: float) -> bool:
@@ -124,13 +161,14 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     t_start = t_progress = time.monotonic()
     seen_k = -1
     t_print = 0.0
+    spinner = None
     try:
         procs = start_processes()
-        # The loop is latency-bound on 2 cores: let the nodes run first; the recorder's
-        # keep-all queues let it catch up while the loop waits (nothing is dropped).
-        os.nice(10)
         while True:
-            executor.spin_once(timeout_sec=0.05)
+            if spinner is None:
+                executor.spin_once(timeout_sec=0.05)
+            else:
+                spinner.wait(0.05)
             now = time.monotonic()
             # start the run only once every loop topic's publisher is matched to the recorder
             if (start_future is None and start.service_is_ready()
@@ -142,6 +180,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
                         reason = why
                         break
                 start_future = start.call_async(Trigger.Request())
+                spinner = BackgroundSpin(executor)
             failed = (info.get('startup') or {}).get('failed')
             if failed:                    # a start-up that runs in the loop was refused
                 reason = failed
@@ -174,16 +213,18 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
         # of messages behind (keep-all); bounded by progress, as the run is
         rate = _rate(state, time.monotonic())
         target, seen, t_moved = state['k'], dict(last_k), time.monotonic()
+        spinner = spinner or BackgroundSpin(executor)
         while min(last_k.values()) < target and time.monotonic() - t_moved < stall_timeout:
-            executor.spin_once(timeout_sec=0.05)
+            spinner.wait(0.05)
             if last_k != seen:
                 seen, t_moved = dict(last_k), time.monotonic()
-        for _ in range(5):
-            executor.spin_once(timeout_sec=0.02)
+        spinner.wait(0.1)
     except KeyboardInterrupt:
         reason = f'interrupted at sample {state["k"] + 1}'
         rate = _rate(state, time.monotonic())
     finally:
+        if spinner is not None:
+            spinner.stop()
         if procs is not None:
             procs.stop()
         writer.close()

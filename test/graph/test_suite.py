@@ -6,6 +6,7 @@ One short L-E2 run (0.1 s, 1250 samples) is shared by the tests of this module.
 
 import dataclasses
 import json
+import os
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -28,9 +29,21 @@ LOOP_TOPICS = ('/measurement', '/plant_truth', '/estimator_state', '/voltage_com
 def graph_run(tmp_path_factory):
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.1}})
     out = tmp_path_factory.mktemp('suite')
-    domain = 50 + __import__('os').getpid() % 10
+    domain = 50 + os.getpid() % 10
+    niceness = os.nice(0)
     summary = run_suite(cfg, out, domain_id=domain, progress=False)
+    summary['niceness_before_after'] = (niceness, os.nice(0))
     return cfg, out, summary
+
+
+def test_a_recording_leaves_the_callers_priority_as_it_was(graph_run):
+    """
+    The recorder yields to the nodes in its own thread only: a niced caller would start the
+    next run's nodes niced too, and on a machine with both cores busy a test session slowed
+    down run after run (nice 19 after two runs, ~1.5 % of a core against the load).
+    """
+    before, after = graph_run[2]['niceness_before_after']
+    assert after == before
 
 
 def test_run_completes_with_summary(graph_run):
@@ -87,7 +100,7 @@ def test_composed_nodes_give_the_same_trajectory(tmp_path):
     """
     cfg = load_scenario(resolve_scenario('l_e2'), {'run': {'duration': 0.05}}, 'real_motor')
     assert not cfg.plant.exact and cfg.ekf.estimate_resistance
-    domain = 40 + __import__('os').getpid() % 10
+    domain = 40 + os.getpid() % 10
     summary = run_suite(cfg, tmp_path, domain_id=domain, progress=False, make_plot=False,
                         composed=True)
     assert summary['completed'], summary['stop_reason']
