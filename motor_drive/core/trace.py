@@ -8,7 +8,7 @@ __all__ = ['Trace', 'FIELDS']
 FIELDS = {
     't': 1, 'i_abc_meas': 3, 'u_ab': 2, 'x_true': 1, 'v_true': 1, 'theta_true': 1,
     'i_ab_true': 2, 'load_true': 1, 'temperature_true': 1, 'x_hat': 5, 'R_hat': 1,
-    'theta_hat': 1, 'nis': 1, 'status': 1,
+    'theta_hat': 1, 'innovation': 2, 'nis': 1, 'status': 1,
     'x_ref': 1, 'u_cmd': 2, 'enabled': 1, 'i_dq': 2, 'i_dq_ref': 2,
     'encoder': 1, 'mrps': 1, 'x_sensor': 1,
 }
@@ -45,6 +45,7 @@ class Trace:
         d['temperature_true'][i] = truth.winding_temperature
         d['x_hat'][i] = est.x
         d['theta_hat'][i] = est.theta_e
+        d['innovation'][i] = est.innovation
         d['nis'][i] = est.nis
         d['R_hat'][i] = est.resistance
         d['x_sensor'][i] = est.sensor_position

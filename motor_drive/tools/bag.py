@@ -113,6 +113,7 @@ def read_trace(path, namespace: str = '') -> Trace:
         d['temperature_true'][i] = tr.winding_temperature
         d['x_hat'][i] = e.x
         d['theta_hat'][i], d['nis'][i], d['status'][i] = e.theta_e, e.nis, e.status
+        d['innovation'][i] = e.innovation
         d['R_hat'][i] = e.resistance
         d['x_sensor'][i] = e.sensor_position
         d['x_ref'][i] = dq.position_ref

@@ -21,6 +21,11 @@ motor_drive_sweep: the thesis's multi-run experiments.
               on a motor of its own (pulse spread seed, never the table's motor 1): current
               pulses (§5.3), EKF initialised, 0 -> 1000 rpm (H1); the fraction that reaches
               1000 rpm within 0.12 s without lost lock (thesis: +-45 deg el tolerated).
+  lock-monitor issue 8: L-E2 under the cases that test the lock monitor (Table 6.2's
+              model errors, wrong starts, upsets of the angle estimate, a weak drive on a
+              warm motor, loads), each run with the monitor watching but never tripping;
+              its verdicts against the truth: false alarms in runs that end in correct
+              motion, losses beyond 90 deg el not declared within 20 ms.
   efficiency  Persson §7.6.6 (H6): the HSM into a short-circuited DC motor at 500 and
               1000 rpm, the commutation angle psi from -90 to +50 deg el; the powers of
               (7.16)-(7.21) and the efficiency, beside the closed-form steady state of the
@@ -40,6 +45,7 @@ import sys
 import numpy as np
 
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.lock_monitor import LockMonitor
 from motor_drive.core.metrics import summarise
 from motor_drive.core.scenario import load_scenario, PROFILES, run_in_process
 from motor_drive.core.transforms import wrap_angle
@@ -288,6 +294,84 @@ def sweep_motors(args) -> dict:
     print(f'random motors ({args.profile}, {args.runs} runs, start {res["start"]}): '
           f'{res["correct_percent"]:.1f} % correct motion')
     return res
+
+
+# issue 8: the lock monitor's cases (L-E2 overrides). Upsets of 60/120 deg el: either side
+# of the 90 deg el that separates a loss from a recoverable error; starts 45-180 deg el off
+# (8 mm, 90 deg el exactly, is left out: on the edge).
+LOCK_CASES = (
+    [(f'{name} x {f:g}', {'model_error': {name: f}}) for name, grid in (
+        ('L', (0.05, 0.1, 0.2, 0.3, 0.4, 0.6, 2.0, 3.0, 4.0)),
+        ('R', (0.05, 0.1, 0.3, 0.5, 0.8, 1.2, 1.5, 2.0, 3.0, 4.0)),
+        ('K_m', (0.6, 0.7, 0.8, 0.9, 1.1, 1.15, 1.2, 1.3)), ('K_f', (0.01, 2.0, 4.0, 5.0)),
+        ('m', (0.4, 0.5, 0.6, 0.7, 1.3, 1.5, 1.7, 2.0)), ('T_s', (1.1, 1.2, 1.3, 1.5)))
+     for f in grid]
+    + [(f'start {1e3 * off:+g} mm off', {'run': {'estimate_offset': off}})
+       for off in (0.004, 0.006, 0.010, 0.012, 0.016, -0.006, -0.010, -0.016)]
+    + [(f'upset {a:+g} deg el at {t:g} s', {'run': {'upset_at': t, 'upset_angle': a}})
+       for a in (60.0, 120.0, 180.0, -120.0) for t in (0.15, 0.25)]
+    + [(f'i_max 2 A, plant R x {r:g}', {'controller': {'i_max': 2.0}, 'plant': {'R': r}})
+       for r in (1.2, 1.5, 2.0)])
+LOCK_DEADLINE = 0.020       # s after the angle error first exceeds 90 deg el (issue 8)
+
+
+def first_declaration(trace, cfg) -> float:
+    """Time at which the drive's lock monitor would first declare the lock lost; NaN if never."""
+    monitor = LockMonitor(cfg.monitor, cfg.drive_model.x_min, cfg.drive_model.x_max)
+    x = trace['x_hat']
+    for k, (y, t) in enumerate(zip(trace['innovation'], trace['t'])):
+        if monitor.check(tuple(y), x[k, 2], x[k, 3]):
+            return float(t)
+    return math.nan
+
+
+def lock_case(profile: str, label: str, overrides: dict) -> dict:
+    """
+    Run one case with the monitor's bounds lifted (it cannot trip, so the run shows what
+    the truth does), then replay the drive's monitor on the run's estimates: up to its
+    first verdict the two runs are the same.
+    """
+    c = load_scenario(resolve_scenario('l_e2'), overrides, profile)
+    watching = dataclasses.replace(c.monitor, innovation_max=100.0, v_max=1e3,
+                                   travel_margin=100.0)
+    tr = run_in_process(dataclasses.replace(c, monitor=watching))
+    s = summarise(tr, c.motor.pole_period)
+    lost = np.flatnonzero(np.abs(wrap_angle(tr['theta_hat'] - tr['theta_true'])) > math.pi / 2)
+    t90 = float(tr['t'][lost[0]]) if len(lost) else math.nan
+    t_declared = first_declaration(tr, c)
+    kind = ('lost' if len(lost) else
+            'correct' if s['final_position_error_mm'] <= 2.0 else 'poor')
+    verdict = {'correct': 'ok' if math.isnan(t_declared) else 'false alarm',
+               'lost': ('missed' if math.isnan(t_declared) else
+                        'late' if t_declared > t90 + LOCK_DEADLINE else 'ok'),
+               'poor': 'either'}[kind]
+    return {'case': label, 'truth': kind, 'angle_lost_at_s': t90,
+            'declared_at_s': t_declared, 'verdict': verdict,
+            'final_error_mm': s['final_position_error_mm'],
+            'angle_error_max_deg_el': s['angle_error_max_deg_el']}
+
+
+def sweep_lock_monitor(args) -> dict:
+    rows = []
+    for i, (label, overrides) in enumerate(LOCK_CASES):
+        print(f'\r  case {i + 1}/{len(LOCK_CASES)}: {label:32s}', end='', file=sys.stderr,
+              flush=True)
+        rows.append(lock_case(args.profile, label, overrides))
+    print(file=sys.stderr)
+    print(f'{"case":32s} {"truth":>8} {"lost at ms":>10} {"declared ms":>11}  verdict')
+    for r in rows:
+        print(f'{r["case"]:32s} {r["truth"]:>8} {1e3 * r["angle_lost_at_s"]:10.1f} '
+              f'{1e3 * r["declared_at_s"]:11.1f}  {r["verdict"]}')
+    count = {v: sum(r['verdict'] == v for r in rows)
+             for v in ('ok', 'false alarm', 'missed', 'late', 'either')}
+    kinds = {k: sum(r['truth'] == k for r in rows) for k in ('correct', 'lost', 'poor')}
+    print(f'{kinds["correct"]} runs end in correct motion: {count["false alarm"]} false alarms; '
+          f'{kinds["lost"]} lose the angle (> 90 deg el): {count["missed"]} never declared, '
+          f'{count["late"]} declared later than {1e3 * LOCK_DEADLINE:.0f} ms '
+          f'({kinds["poor"]} neither)')
+    return {'profile': args.profile, 'runs': rows, 'truth': kinds, 'verdicts': count,
+            'requirement': 'no false alarm in a run that ends in correct motion; every loss '
+                           'beyond 90 deg el declared within 20 ms (issue 8)'}
 
 
 # Persson Table 7.3 (p. 175): stability interval in % (R, J: the motor's; others: the model's)
@@ -544,6 +628,7 @@ def main(argv=None) -> int:
     hs.add_argument('--seed', type=int, default=10)
     hs.add_argument('--estimate', choices=('table', 'atan'), default='table',
                     help='S-HSM2 look-up (default) or S-HSM1 atan2')
+    sub.add_parser('lock-monitor', help='the lock monitor\'s verdicts against the truth')
     ef = sub.add_parser('efficiency', help='H6: efficiency against the commutation angle')
     ef.add_argument('--psi', type=float, nargs='+', default=list(range(-90, 51, 10)),
                     help='commutation angles (deg el)')
@@ -556,7 +641,8 @@ def main(argv=None) -> int:
         res = {'capture': sweep_capture, 'robustness': sweep_robustness,
                'startup': sweep_startup, 'motors': sweep_motors,
                'hsm-startup': sweep_hsm_startup, 'table-7-3': sweep_table_7_3,
-               'low-speed': sweep_low_speed, 'efficiency': sweep_efficiency}[args.sweep](args)
+               'low-speed': sweep_low_speed, 'efficiency': sweep_efficiency,
+               'lock-monitor': sweep_lock_monitor}[args.sweep](args)
     except ConfigError as exc:
         print(f'motor_drive_sweep: {exc}', file=sys.stderr)
         return 2
