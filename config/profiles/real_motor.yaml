@@ -69,3 +69,16 @@ hybrid_stepper:
   load:
     coulomb: 0.004     # N m: dry friction of the bearings, about 0.4 % of the holding torque
     coulomb_v_eps: 0.01
+  # The drive as on the linear motor: R as a sixth EKF state walking as slowly as a winding
+  # heats, the current sensors' offsets measured with the output off, then the d-axis
+  # staircase that fits R and the bridge's loss (the drive is told no bridge at all here:
+  # without the fit, the dead time's 0.2 V per leg outweighs the EMF below 100 rpm)
+  ekf:
+    estimate_resistance: true
+    # 2 % of R per sqrt(s) (the thermal time constant is 320 s); at 1 ohm/sqrt(s), as on
+    # the linear motor's 4.4 ohm, R i_q and the EMF share the q axis at 1000 rpm and R
+    # drifted to zero in 0.1 s
+    resistance_walk: 0.01    # ohm/sqrt(s)
+  startup:
+    current_calibration: 0.02
+    bridge_identification: 0.1

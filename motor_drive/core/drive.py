@@ -178,6 +178,9 @@ class DriveEstimator:
                                   f'{residual:.3g} V')
             return
         self.ekf.reset(*self._id_start[:2])
+        # the last step's current still flows: an EKF restarted at zero current would read
+        # the difference as motion (Persson §4.9's x0 assumes the current off)
+        self.ekf.set_currents(meas.i_ab)
         # the fit's own spread is far below the heating the walk has to follow
         self.ekf.set_resistance(R, 0.02 * R)
         self.bridge_drop, self.bridge_fade = U, fade
@@ -245,9 +248,6 @@ class DriveController:
         self.model = model
         self.offsets = CurrentOffsets(calibration_samples)
         self.staircase = DAxisStaircase(*identification)
-        if self.staircase.active and cfg.design != 'lq_position':
-            raise ConfigError(f'startup.bridge_identification needs controller.design = '
-                              f'lq_position, not {cfg.design!r}')
         self.cfg = cfg
         self.hold = FieldHold(cfg.field_hold, T_s) if cfg.field_hold.enabled else None
         if cfg.design == 'pi_speed':      # Persson §7.5: the reference is a speed
@@ -256,6 +256,10 @@ class DriveController:
             self.core = PidPositionController(model, cfg.pid, cfg.i_max, T_s, u_max)
         else:
             self.core = PositionController(model, cfg, T_s, u_max)
+        if self.staircase.active and not hasattr(self.core, 'hold'):
+            raise ConfigError(f'startup.bridge_identification needs current loops on a held '
+                              f'frame: controller.design = lq_position or pi_speed, not '
+                              f'{cfg.design!r}')
         self.T_s, self.u_max = T_s, u_max
         self.homing_cfg = homing
         self.homings = []         # every homing move of the run: start-up, re-detections

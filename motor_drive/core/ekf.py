@@ -252,6 +252,10 @@ class FilterpyEkf(_EkfBase):
         """Move the position estimate by dx (m); P unchanged (a whole-period correction)."""
         self.kf.x[3] += dx
 
+    def set_currents(self, i_ab) -> None:
+        """Set the current states to measured currents (A): a restart with current flowing."""
+        self.kf.x[:2] = i_ab
+
     def x_list(self) -> list:
         return self.kf.x.tolist()
 
@@ -317,6 +321,10 @@ class FastEkf(_EkfBase):
     def shift_position(self, dx: float) -> None:
         """Move the position estimate by dx (m); P unchanged (a whole-period correction)."""
         self.x[3] += dx
+
+    def set_currents(self, i_ab) -> None:
+        """Set the current states to measured currents (A): a restart with current flowing."""
+        self.x[0], self.x[1] = i_ab
 
     def x_list(self) -> list:
         return list(self.x)

@@ -56,7 +56,8 @@ class LoadConfig:
     # < 0.5 ms, then settles just below 0.3 N m; modelled as a linear rise to step_peak over
     # step_rise, then an exponential approach to step_level with time constant step_decay
     step_time: float = dataclasses.field(default=-1.0, metadata=spec(
-        's', ge=-1.0, le=1e4, doc='time of the load step; < 0: none'))
+        's', ge=-1.0, le=1e4, doc='plant time (from power-on) of the load step; < 0: none '
+        '(a scenario file counts from its start: scenario.after_power_on)'))
     step_peak: float = dataclasses.field(default=0.0, metadata=spec('N or N m', ge=-1e4, le=1e4))
     step_level: float = dataclasses.field(default=0.0, metadata=spec('N or N m', ge=-1e4, le=1e4))
     step_rise: float = dataclasses.field(default=0.5e-3, metadata=spec('s', gt=0.0, le=10.0))

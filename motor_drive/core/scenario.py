@@ -236,9 +236,22 @@ def load_scenario(path, overrides: dict = None, profile: str = 'exact') -> Drive
     try:
         # the motor's kind picks its parameter set (motors.MOTOR_KINDS)
         cls = CONFIG_CLASSES[motor_kind(data.get('motor', {}))]
-        return from_dict(cls, data, base=cls())
+        return after_power_on(from_dict(cls, data, base=cls()))
     except ConfigError as exc:
         raise ConfigError(f'{path}: {exc}') from None
+
+
+def after_power_on(cfg: DriveConfig) -> DriveConfig:
+    """
+    A scenario's load step counts from the scenario's start; the plant counts from power-on.
+    Move the step by the drive's fixed power-on sequence (offset calibration, identification)
+    so that it meets the motion the scenario describes, not the identification.
+    """
+    n = calibration_samples(cfg) + identification_samples(cfg)
+    if not cfg.load.timed or not n:
+        return cfg
+    load = dataclasses.replace(cfg.load, step_time=cfg.load.step_time + n * cfg.inverter.T_s)
+    return dataclasses.replace(cfg, load=load)
 
 
 def calibration_samples(cfg: DriveConfig) -> int:

@@ -66,7 +66,15 @@ class SpeedController:
         i = self.pi_w.output(w_ref - w, self._i_limited)
         self._i_limited = abs(i) > self.i_max
         i = min(max(i, -self.i_max), self.i_max)
-        i_d_ref, i_q_ref = abs(i) * self.sin_psi, i * self.cos_psi
+        return self._current_loop(i_d, i_q, theta_e, abs(i) * self.sin_psi, i * self.cos_psi)
+
+    def hold(self, i_ab: tuple, theta: float, i_d_ref: float, i_q_ref: float) -> ControlOutput:
+        """The current loops alone on a frame frozen at ``theta``: at rest (identification)."""
+        i_d, i_q = park(i_ab[0], i_ab[1], theta)
+        return self._current_loop(i_d, i_q, theta, i_d_ref, i_q_ref)
+
+    def _current_loop(self, i_d: float, i_q: float, theta_e: float, i_d_ref: float,
+                      i_q_ref: float) -> ControlOutput:
         u_d = self.pi_d.output(i_d_ref - i_d, self._saturated)
         u_q = self.pi_q.output(i_q_ref - i_q, self._saturated)
         u_a, u_b = inverse_park(u_d, u_q, theta_e)
