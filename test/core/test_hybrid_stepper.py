@@ -208,6 +208,25 @@ def test_two_windings_heat_by_R_i_squared():
     assert th.T == pytest.approx(expected, rel=1e-3)
 
 
+@pytest.mark.parametrize('identification, lost', [(0.1, False), (0.0, True)])
+def test_the_real_stepper_runs_at_60_rpm_only_with_its_bridge_identified(identification, lost):
+    """
+    Persson §7.7's low-speed limit on the real motor (its bridge loses 0.25 V per leg, which
+    the drive is not told). With the power-on fit of the bridge the angle error at 60 rpm
+    stays below the sweep's 30 deg el; without it, the bridge's error outweighs the small
+    EMF and the angle is lost.
+    """
+    from motor_drive.core.scenario import load_scenario
+    from motor_drive.tools.scenarios import resolve_scenario
+    from motor_drive.tools.sweep import low_speed_run
+    cfg = load_scenario(resolve_scenario('h1'),
+                        {'startup': {'bridge_identification': identification}}, 'real_motor')
+    r = low_speed_run(cfg, 60.0)
+    assert (r['angle_error_max_deg_el'] > 90.0) == lost, r
+    if not lost:
+        assert r['angle_error_max_deg_el'] < 30.0 and r['speed_min_rpm'] > 30.0, r
+
+
 def test_h3_on_the_real_motor_profile():
     """
     The plant richer than the EKF's model (second detent harmonic, Coulomb friction, dead

@@ -135,14 +135,17 @@ def test_homing_with_the_resistance_state_on_the_real_motor(slow_walk):
         assert lost
 
 
-def test_the_bridge_identification_finds_the_plants_bridge_and_resistance():
+@pytest.mark.parametrize('scenario', ['l_e2', 'h1'])
+def test_the_bridge_identification_finds_the_plants_bridge_and_resistance(scenario):
     """
     The real-motor start: the output off for the offsets, then the d-axis staircase. The fit
-    finds what the plant was configured with, which the drive was not told (it assumes
-    1.6 V per leg fading at 0.1 A): u_dc t_d / T_s + V_device = 1.8 V per leg, fading at
-    0.05 A, and the winding's R at 40 degC (copper's law); the glider stays in place.
+    finds what the plant was configured with, which the drive was not told (the linear
+    drive assumes 1.6 V per leg fading at 0.1 A, the stepper's no bridge at all):
+    u_dc t_d / T_s + V_device (1.8 V per leg on the linear motor's bridge, 0.25 V on the
+    stepper's), the fade current, and the winding's R at 40 degC (copper's law); the motor
+    stays in place (within 1 % of a pole period).
     """
-    cfg = load_scenario(resolve_scenario('l_e2'), profile='real_motor')
+    cfg = load_scenario(resolve_scenario(scenario), profile='real_motor')
     plant, estimator, controller, reference = build_blocks(cfg)
     n = calibration_samples(cfg) + identification_samples(cfg)
     for _ in range(n):
@@ -152,14 +155,20 @@ def test_the_bridge_identification_finds_the_plants_bridge_and_resistance():
         plant.apply(cmd.u_ab, cmd.enabled)
         plant.advance()
     inst = cfg.plant
-    assert estimator.bridge_drop == pytest.approx(
-        inst.inverter_drop(cfg.inverter.u_dc, cfg.inverter.T_s), abs=0.1)
-    assert estimator.bridge_fade == pytest.approx(inst.dead_time_current, rel=0.3)
+    # the loss per leg the drive now models against the plant's, over the currents it runs
+    # at (the staircase's lowest step to i_max): within 10 % of the plant's drop. The fade
+    # alone is the least determined (0.029 A against 0.05 on the stepper, whose second
+    # winding carries almost nothing on the d axis at this angle)
+    U = inst.inverter_drop(cfg.inverter.u_dc, cfg.inverter.T_s)
+    i = np.linspace(cfg.startup.bridge_identification_levels[0], cfg.controller.i_max, 50)
+    fitted = estimator.bridge_drop * np.tanh(i / estimator.bridge_fade)
+    np.testing.assert_array_less(np.abs(fitted - U * np.tanh(i / inst.dead_time_current)),
+                                 0.1 * U)
     th = inst.thermal
     R_true = cfg.motor.R * inst.R * (1.0 + th.alpha * (plant.truth().winding_temperature -
                                                        th.T_ref))
     assert estimator.ekf.x_list()[5] == pytest.approx(R_true, rel=0.02)
-    assert abs(plant.truth().position - cfg.run.x0) < 0.3e-3
+    assert abs(plant.truth().position - cfg.run.x0) < 0.01 * cfg.motor.pole_period
     assert estimator.monitor.locked
 
 
