@@ -77,7 +77,7 @@ hybrid_stepper:
     estimate_resistance: true
     # 2 % of R per sqrt(s) (the thermal time constant is 320 s); at 1 ohm/sqrt(s), as on
     # the linear motor's 4.4 ohm, R i_q and the EMF share the q axis at 1000 rpm and R
-    # drifted to zero in 0.1 s
+    # went from 0.57 to -0.07 ohm within H1's 0.12 s
     resistance_walk: 0.01    # ohm/sqrt(s)
   startup:
     current_calibration: 0.02

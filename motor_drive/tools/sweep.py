@@ -22,8 +22,8 @@ motor_drive_sweep: the thesis's multi-run experiments.
               pulses (§5.3), EKF initialised, 0 -> 1000 rpm (H1); the fraction that reaches
               1000 rpm within 0.12 s without lost lock (thesis: +-45 deg el tolerated).
   lock-monitor issue 8: L-E2 under the cases that test the lock monitor (Table 6.2's
-              model errors, wrong starts, upsets of the angle estimate, a weak drive on a
-              warm motor, loads), each run with the monitor watching but never tripping;
+              model errors, wrong starts, upsets of the angle estimate, a 2 A drive on a
+              more resistive motor), each run with the monitor watching but never tripping;
               its verdicts against the truth: false alarms in runs that end in correct
               motion, losses beyond 90 deg el not declared within 20 ms.
   efficiency  Persson §7.6.6 (H6): the HSM into a short-circuited DC motor at 500 and
