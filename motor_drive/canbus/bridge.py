@@ -63,6 +63,7 @@ class Snapshot:
     following: bool
     reason: str
     events: list                    # (level 'info'|'warn'|'error', text) new this cycle
+    command_age_max: float = 0.0    # s: the oldest joint command followed since enabled
 
 
 def emcy_text(code: int) -> str:
@@ -171,8 +172,12 @@ class AxisBridge:
             return True, f'{mode} mode'
 
     # --- joint commands -------------------------------------------------------------------
-    def command(self, position: float = None, velocity: float = None) -> tuple:
-        """A joint command (None: the field is absent); (accepted, why not)."""
+    def command(self, position: float = None, velocity: float = None,
+                age: float = 0.0) -> tuple:
+        """
+        A joint command (None: the field is absent) computed ``age`` s ago (from its stamp);
+        (accepted, why not).
+        """
         with self.lock:
             field = 'velocity' if self.mode == 'velocity' else 'position'
             if (velocity if field == 'velocity' else position) is None:
@@ -188,7 +193,10 @@ class AxisBridge:
                 return True, ''
             if field == 'velocity':
                 position = None
-            if not self.follower.command(self.t, position, velocity):
+            if age > self.follower.cfg.deadline:
+                return False, (f'stale: computed {age:.3f} s ago (deadline '
+                               f'{self.follower.cfg.deadline} s): ignored')
+            if not self.follower.command(self.t, position, velocity, age):
                 return False, f'not following: {self.follower.stop_reason}'
             return True, ''
 
@@ -277,4 +285,5 @@ class AxisBridge:
             t=self.t, position=fb.position / self.counts, velocity=fb.velocity / self.counts,
             effort=fb.torque * host.effort_per_count, load=fb.load, target=target,
             state=self._state_name(), statusword=fb.statusword, error_code=self.error_code,
-            following=following, reason=reason, events=events)
+            following=following, reason=reason, events=events,
+            command_age_max=self.follower.max_age)

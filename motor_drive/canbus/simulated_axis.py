@@ -21,6 +21,9 @@ class SimulatedAxis:
         self.trip_current = trip_current or 2.0 * cfg.controller.i_max
         self.plant, self.estimator, self.controller, _ = build_blocks(cfg)
         self.startup = start_up(cfg, self.plant, self.estimator, self.controller)
+        # the torque the drive reports is the one its model believes it makes (the model is
+        # built and validated once, not per sample)
+        self.force_constant = cfg.drive_model.force_constant
         self.target = cfg.run.x0
         self.position = self.velocity = self.torque = self.load = 0.0
         self.ekf_status = 0
@@ -64,7 +67,7 @@ class SimulatedAxis:
                 self.controller.trip('position not finite')
                 continue
             self.position, self.velocity, self.load = position, est.x[2], est.x[4]
-            self.torque = self.cfg.drive_model.force_constant * cmd.i_q if on else 0.0
+            self.torque = self.force_constant * cmd.i_q if on else 0.0
             self.ekf_status = 1 if est.status == STATUS_TRACKING else 2
 
 

@@ -43,9 +43,15 @@ class JointCommandFollower:
 
     Between commands the target moves on with the commander's speed (its velocity field,
     else the difference of its last two positions): a 100 Hz command stream becomes a
-    smooth 1 kHz CSP target. Silent beyond the deadline: a controlled stop from that speed,
-    reported in ``stop_reason`` until the next command (which is followed rate-limited, as
-    every command is). ``halt`` stops the same way and refuses commands until ``arm``.
+    smooth 1 kHz CSP target. A command's ``age`` (how long before ``t`` it was computed, from
+    its stamp) places it in time: a late or bunched command is then extrapolated from when
+    it was meant, not from when it came, and the target's lag does not grow with the
+    transport's. ``max_age``: the oldest a followed command got before the next replaced
+    it, since ``arm`` (the transport's worst lateness plus the command period).
+
+    Silent beyond the deadline: a controlled stop from that speed, reported in
+    ``stop_reason`` until the next command (which is followed rate-limited, as every command
+    is). ``halt`` stops the same way and refuses commands until ``arm``.
     """
 
     def __init__(self, cfg: FollowerConfig) -> None:
@@ -56,17 +62,24 @@ class JointCommandFollower:
         self._cmd = None                      # (t, position or None, velocity)
         self._t_last = None
         self._stop = None                     # (t0, p0, v0) of a stop in progress
+        self.max_age = 0.0                    # s, see above
 
     def arm(self, t: float, position: float) -> None:
         self._pos, self._vel, self._cmd, self._t_last, self._stop = position, 0.0, None, t, None
-        self.stop_reason, self.halted = '', False
+        self.stop_reason, self.halted, self.max_age = '', False, 0.0
 
-    def command(self, t: float, position=None, velocity=None) -> bool:
-        """Take a command (True), or refuse it while halted or disarmed (False)."""
-        if self.halted:
+    def command(self, t: float, position=None, velocity=None, age: float = 0.0) -> bool:
+        """
+        Take a command that arrived at ``t`` and was computed ``age`` s before (True), or
+        refuse it while halted or disarmed, or older than the deadline (False).
+        """
+        if self.halted or age > self.cfg.deadline:
             return False
+        prev = self._cmd
+        if prev is not None and self._stop is None:     # how old the one it replaces got
+            self.max_age = max(self.max_age, t - prev[0])
+        t -= max(age, 0.0)                    # a stamp from the future counts as now
         if velocity is None:                  # the commander's speed from its positions
-            prev = self._cmd
             velocity = ((position - prev[1]) / (t - prev[0])
                         if prev is not None and prev[1] is not None and t > prev[0] else 0.0)
         self._cmd, self._stop, self.stop_reason = (t, position, velocity), None, ''

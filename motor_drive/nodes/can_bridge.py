@@ -234,6 +234,14 @@ class CanBridgeNode(LifecycleNode):
                 next_t += period
                 time.sleep(max(next_t - time.monotonic(), 0.0))
 
+    def _age(self, stamp) -> float:
+        """How long ago a stamped command was computed, on our stamps' clock (0: unstamped)."""
+        if stamp.sec == 0 and stamp.nanosec == 0:
+            return 0.0
+        now = self.bridge.t if self.settings.publish_clock else (
+            self.get_clock().now().nanoseconds * 1e-9)
+        return now - (stamp.sec + stamp.nanosec * 1e-9)
+
     def _stamp(self, snap):
         if self.settings.publish_clock:
             return conv.stamp(snap.t)
@@ -250,6 +258,9 @@ class CanBridgeNode(LifecycleNode):
     # --- the executor's side --------------------------------------------------------------
     def report(self) -> None:
         """The bus thread's events to /diagnostics (the executor's side of the queue)."""
+        snap = self._last_state
+        if snap is not None:          # how late the commander's commands are followed
+            self.diag.values['joint_commands max age (ms)'] = f'{snap.command_age_max * 1e3:.1f}'
         while not self._events.empty():
             level, text = self._events.get()
             self.diag.set(LEVELS[level], text)
@@ -262,7 +273,8 @@ class CanBridgeNode(LifecycleNode):
         self._published_key = key
         msg = DriveState(joint=self.bridge.cfg.joint, state=snap.state,
                          statusword=snap.statusword, error_code=snap.error_code,
-                         mode=self.bridge.mode, following=snap.following, reason=snap.reason)
+                         mode=self.bridge.mode, following=snap.following, reason=snap.reason,
+                         command_age_max=snap.command_age_max)
         msg.header.stamp = self._stamp(snap)
         self.pub_state.publish(msg)
 
@@ -276,7 +288,7 @@ class CanBridgeNode(LifecycleNode):
             return                     # another joint's command
         position = msg.position[i] if len(msg.position) > i else None
         velocity = msg.velocity[i] if len(msg.velocity) > i else None
-        ok, why = bridge.command(position, velocity)
+        ok, why = bridge.command(position, velocity, self._age(msg.header.stamp))
         if not ok and 'not following' not in why:
             self.diag.set(WARN, f'joint_commands for {bridge.cfg.joint}: {why}')
 

@@ -16,6 +16,7 @@ the SYNC -> TPDO1 round trip. Writes the bag, can.blf, summary.json and can_demo
 import argparse
 import contextlib
 import json
+import math
 import pathlib
 import shutil
 import sys
@@ -24,12 +25,15 @@ import time
 
 import numpy as np
 
+from motor_drive.canbus.dictionary import COUNTS
 from motor_drive.canbus.simulated_axis import SimulatedAxis
+from motor_drive.core.cia402 import State
+from motor_drive.core.cia402_host import decode_statusword
 from motor_drive.core.config import config_dir
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.profiles import make_profile, ReferenceConfig, trapezoid_move
 from motor_drive.core.scenario import load_scenario
-from motor_drive.tools.can_figures import bus_figures, tracking_figures
+from motor_drive.tools.can_figures import bus_cycles, bus_figures, tracking_figures
 from motor_drive.tools.processes import ros_environment, start_node, start_process, stop
 from motor_drive.tools.robot_stack import RobotStack
 from motor_drive.tools.scenarios import resolve_scenario
@@ -57,6 +61,33 @@ def direct_move(scenario: str, move, duration: float) -> dict:
         axis.advance(PERIOD, True)
         pos[k] = axis.position
     return {'t': t, 'position': pos - x0}
+
+
+def replay_bus(scenario: str, cycles: dict, counts: float) -> np.ndarray:
+    """
+    The simulated drive in-process, fed cycle by cycle what crossed the bus: each RPDO1
+    target, run enabled where the drive's answer said OPERATION ENABLED; its position actual
+    in increments, cycle by cycle. Equal to the bus's TPDO1 positions, the bus, the device and
+    the lock-step cycle added nothing and lost nothing (cyclic synchronous position).
+    """
+    axis = SimulatedAxis(load_scenario(resolve_scenario(scenario), {}))
+    out = np.empty(len(cycles['target']), dtype=np.int64)
+    for i, (target, status) in enumerate(zip(cycles['target'], cycles['statusword'])):
+        axis.target = int(target) / counts
+        axis.advance(PERIOD, decode_statusword(int(status)) is State.OPERATION_ENABLED)
+        out[i] = round(axis.position * counts)
+    return out
+
+
+def target_figures(cycles: dict, counts: float, move, t0: float, x0: float,
+                   t_move: float) -> dict:
+    """The targets the bridge sent during the move against the commanded trapezoid."""
+    t = np.arange(len(cycles['target'])) * PERIOD - t0     # cycle i's target is for i * T
+    moving = (t >= 0.0) & (t <= t_move)
+    ref = np.array([x0 + move(ti) for ti in t[moving]])
+    dev = np.abs(cycles['target'][moving] / counts - ref)
+    return {'max_deviation_deg': math.degrees(float(np.max(dev))),
+            'at_s': float(t[moving][np.argmax(dev)]), 'cycles': int(moving.sum())}
 
 
 def _wait_path(path: pathlib.Path, proc, what: str, timeout: float = 30.0) -> None:
@@ -118,8 +149,13 @@ def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float =
         x0 = robot.wait_joint_state().position[0]
         run = robot.command_move(lambda t: x0 + move(t), duration, progress)
         robot.transition('deactivate')
+        # its state as it left operation: how old the commands followed got
+        state = robot.wait_drive_state('SWITCH ON DISABLED')
         robot.transition('cleanup')
     direct = direct_move(scenario, move, duration)
+    counts = COUNTS[load_scenario(resolve_scenario(scenario), {}).motor.position_unit]
+    cycles = bus_cycles(out / 'can.blf', node_id=5)
+    replayed = replay_bus(scenario, cycles, counts)
     summary = {
         'scenario': scenario, 'move': {'distance': distance, 'v_max': v_max,
                                        'a_max': a_max, 'duration_s': duration},
@@ -127,6 +163,10 @@ def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float =
         'through_the_bridge': tracking_figures(run['t'], run['position'] - x0, move, t_move,
                                                PERIOD),
         'direct': tracking_figures(direct['t'], direct['position'], move, t_move, PERIOD),
+        'targets': {**target_figures(cycles, counts, move, run['t0'], x0, t_move),
+                    'command_age_max_ms': 1e3 * state.command_age_max},
+        'replayed': {'cycles': len(replayed), 'max_difference_counts': int(
+            np.max(np.abs(replayed - cycles['position']), initial=0))},
         'commands_sent': run['commands'], 'wall_s': run['wall_s'],
         'bag': str(out / 'bag'), 'can_log': str(out / 'can.blf'),
     }

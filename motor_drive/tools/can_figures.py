@@ -1,18 +1,41 @@
 """
 Figures of a run over the CAN bus: the SYNC period held and the SYNC -> TPDO1 round trip
-from the BLF log (python-can's reader), and the tracking of a move against its reference.
+from the BLF log (python-can's reader), what crossed the bus in each cycle, and the tracking
+of a move against its reference.
 """
 
 import math
+import struct
 
 import can
 import numpy as np
 
-__all__ = ['bus_figures', 'tracking_figures']
+__all__ = ['bus_cycles', 'bus_figures', 'tracking_figures']
 
 
 def _p(values, q: float) -> float:
     return float(np.percentile(values, q)) if len(values) else math.nan
+
+
+def bus_cycles(blf_path, node_id: int) -> dict:
+    """
+    Each SYNC of the host's log with the RPDO1 sent before it (controlword, target) and the
+    TPDO1 answered after it (statusword, position actual), in increments; a cycle without
+    its answer ends the arrays (CiA 402 default mapping: RPDO1 6040h + 607Ah, TPDO1 6041h +
+    6064h, little-endian).
+    """
+    rows, rpdo = [], (0, 0)
+    for f in can.BLFReader(str(blf_path)):
+        if f.arbitration_id == 0x200 + node_id and not f.is_rx:
+            rpdo = struct.unpack_from('<Hi', bytes(f.data))
+        elif f.arbitration_id == 0x80 and not f.is_rx:
+            rows.append([*rpdo, None, None])
+        elif f.arbitration_id == 0x180 + node_id and f.is_rx and rows and rows[-1][2] is None:
+            rows[-1][2:] = struct.unpack_from('<Hi', bytes(f.data))
+    n = next((i for i, r in enumerate(rows) if r[2] is None), len(rows))
+    a = np.array(rows[:n], dtype=np.int64).reshape(-1, 4)
+    return {'controlword': a[:, 0], 'target': a[:, 1], 'statusword': a[:, 2],
+            'position': a[:, 3]}
 
 
 def bus_figures(blf_path, node_id: int, period: float = 1e-3) -> dict:

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from motor_drive.core.errors import ConfigError
+from motor_drive.nodes import conversions as conv
 from motor_drive.nodes.qos import RESULT_QOS, STATUS
 from motor_drive.tools.bag import BagWriter, type_name
 
@@ -121,13 +122,23 @@ class RobotStack:
             why = diag.status[0].message if diag and diag.status else 'no diagnostics'
             raise ConfigError(f'{self.bridge} refused {name}: {why}')
 
+    def wait_drive_state(self, state: str) -> DriveState:
+        """The bridge's latched drive state, once it is ``state``."""
+        key = '/can_bridge/drive_state'
+        self.spin_until(lambda: key in self.latest and self.latest[key].state == state,
+                        f'{self.bridge}/drive_state {state}')
+        return self.latest[key]
+
     def wait_joint_state(self) -> JointState:
         self.latest.pop('/joint_states', None)
         self.spin_until(lambda: '/joint_states' in self.latest, 'joint_states')
         return self.latest['/joint_states']
 
-    def command(self, position=None, velocity=None) -> None:
+    def command(self, position=None, velocity=None, stamp: float = None) -> None:
+        """A joint command; ``stamp``: the bus time it was computed for (none: unstamped)."""
         msg = JointState(name=[self.joint])
+        if stamp is not None:
+            msg.header.stamp = conv.stamp(stamp)
         if position is not None:
             msg.position = [float(position)]
         if velocity is not None:
@@ -151,7 +162,7 @@ class RobotStack:
         def on_clock():
             t = self.clock - t0
             if self.clock >= state['next']:
-                self.command(reference(t))
+                self.command(reference(t), stamp=self.clock)
                 state['next'] += 1.0 / rate
                 state['sent'] += 1
                 if progress and state['sent'] % 10 == 0:
@@ -167,5 +178,5 @@ class RobotStack:
                 print(file=sys.stderr)
         log = np.array(sorted(set(self.joint_log)))
         keep = (log[:, 0] > t0) & (log[:, 0] <= t0 + duration + 1e-9)
-        return {'t': log[keep, 0] - t0, 'position': log[keep, 1],
+        return {'t': log[keep, 0] - t0, 't0': t0, 'position': log[keep, 1],
                 'commands': state['sent'], 'wall_s': time.monotonic() - wall}

@@ -8,3 +8,6 @@ uint16 error_code         # 0x603F: the code of the drive's fault (0: none)
 string mode               # the joint_commands field followed: "position" or "velocity"
 bool following            # joint_commands are followed (enabled, not stopped or halted)
 string reason             # why: the fault, the stop, the last request
+float64 command_age_max   # s: the oldest a joint command got before the next one replaced
+                          # it, since enabled (the transport's lateness plus the command
+                          # period; commands stamped with when they were computed)

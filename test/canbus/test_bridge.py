@@ -114,6 +114,8 @@ def test_bad_commands_are_refused_by_name(rig):
     assert bridge.command(position=float('nan')) == (False, 'not finite (nan, None): ignored')
     assert bridge.command(velocity=1.0) == (False, 'cyclic_position mode: the command has no '
                                                    'position')
+    ok, why = bridge.command(position=0.0, age=0.2)            # deadline 0.1 s
+    assert not ok and why.startswith('stale: computed 0.200 s ago')
     assert bridge.set_mode('velocity')[0]
     ok, why = bridge.command(velocity=1.0)
     assert not ok and 'velocity mode: controlled stop' in why     # a mode switch halts

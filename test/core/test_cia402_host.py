@@ -120,6 +120,41 @@ def test_a_silent_commander_brings_the_axis_to_a_controlled_stop():
     assert f.stop_reason == ''
 
 
+def _late_ramp(stamped: bool) -> list:
+    """A 5 rad/s ramp commanded at 100 Hz, each command 2..27 ms late, two bunched."""
+    f = _follower(max_velocity=100.0)
+    late = {k: 0.002 + 0.005 * (k % 6) for k in range(30)}
+    late[12], late[13] = 0.0172, 0.0075       # both come in the gap before cycle 138
+    errors, k = [], 0
+    for n in range(1, 301):                   # 1 ms cycles
+        t = n * 1e-3
+        while k < 30 and k * 0.01 + late[k] <= t - 1e-9:
+            f.command(t, position=0.5 + 5.0 * k * 0.01, age=(t - k * 0.01) if stamped else 0)
+            k += 1
+        if n > 40:                            # from the third command on
+            errors.append(f.target(t)[0] - (0.5 + 5.0 * t))
+        else:
+            f.target(t)
+    return errors, f.max_age
+
+
+def test_stamped_commands_place_late_and_bunched_ones_in_time():
+    # on a ramp the secant of two commands is the ramp: placed at their stamps, late
+    # commands leave no error; placed at their arrival, each lateness becomes one
+    errors, max_age = _late_ramp(stamped=True)
+    assert max(abs(e) for e in errors) < 1e-12
+    # the command period plus the worst lateness, to the 1 ms cycle it was seen in
+    assert 0.01 + 0.027 <= max_age <= 0.01 + 0.027 + 1e-3 + 1e-9
+    unstamped, _ = _late_ramp(stamped=False)
+    assert max(abs(e) for e in unstamped) > 5.0 * 0.02      # tens of ms of lag, at 5 rad/s
+
+
+def test_a_command_older_than_the_deadline_is_refused():
+    f = _follower(deadline=0.05)
+    assert not f.command(1.0, position=1.0, age=0.06)
+    assert f.command(1.0, position=1.0, age=0.04)
+
+
 def test_a_halt_stops_and_refuses_commands_until_enabled_again():
     f = _follower(deceleration=10.0)
     f.command(0.0, position=0.5, velocity=1.0)

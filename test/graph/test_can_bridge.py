@@ -45,20 +45,28 @@ def _diagnostics(robot, level) -> str:
 
 def test_a_trapezoid_on_joint_commands_reaches_the_drive_and_tracks_as_direct(tmp_path,
                                                                                domain_id):
-    """The README's command: joint_commands -> bridge -> CAN -> device -> simulated drive."""
-    s = run_demo(tmp_path, 'z_sinusoid', domain_id, progress=False)
-    bus, via, direct = s['bus'], s['through_the_bridge'], s['direct']
+    """
+    The README's command: joint_commands -> bridge -> CAN -> device -> simulated drive. How
+    late the commands come depends on the machine's load; what must not depend on it: the
+    drive does what it is told, and what it is told is the trapezoid.
+    """
+    a_max = 50.0
+    s = run_demo(tmp_path, 'z_sinusoid', domain_id, a_max=a_max, progress=False)
+    bus, via, targets = s['bus'], s['through_the_bridge'], s['targets']
     assert bus['all_answered'] and bus['cycles'] >= 600
+    # cycle for cycle, to the increment, the drive did what the in-process drive does with
+    # the targets and enable states that crossed the bus: nothing added, lost or reordered
+    assert s['replayed'] == {'cycles': bus['cycles'], 'max_difference_counts': 0}
+    # and those targets are the trapezoid: commands stamped with when they were computed are
+    # extrapolated along the secant of the last two; one that got tau old before the next
+    # replaced it (tau >= the 10 ms command period h) is off by at most
+    # a_max tau (tau + h) / 2 <= a_max tau^2 (Taylor, |r''| <= a_max), however late it came;
+    # plus the increment the target is rounded to
+    tau = targets['command_age_max_ms'] * 1e-3
+    assert 10e-3 <= tau <= 0.1                 # the command period .. the follower's deadline
+    assert math.radians(targets['max_deviation_deg']) <= a_max * tau ** 2 + 2 * math.pi / 40000
     # at rest at the end, within the drive's own hunting (Zhou Table 5.1: tenths of a deg)
-    assert via['final_deg'] < 0.1 and direct['final_deg'] < 0.1
-    # the bus and the ROS hop delay the move by a few 1 ms cycles, they cannot advance it
-    assert direct['lag_cycles'] <= via['lag_cycles'] <= direct['lag_cycles'] + 5
-    # and a delay of d cycles at 5 rad/s adds at most 5 * d * 1 ms to the error; the commands
-    # come at 100 Hz and asynchronously to the bus (as from a ros2_control loop), so a loaded
-    # machine delivers one up to a command period (10 cycles) later than the mean lag (a busy
-    # fresh clone measured 2.74 deg against 1.42 + 0.86 for the mean lag alone)
-    late = via['lag_cycles'] - direct['lag_cycles'] + 1 + 10
-    assert via['max_deg'] <= direct['max_deg'] + math.degrees(5.0 * late * 1e-3)
+    assert via['final_deg'] < 0.1 and s['direct']['final_deg'] < 0.1
     assert (tmp_path / 'bag' / 'metadata.yaml').exists() and (tmp_path / 'can.blf').exists()
 
 
