@@ -33,6 +33,7 @@
   <exec_depend>launch_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>   <!-- scripts/test.sh: two workers -->
   <test_depend>python3-mcap-ros2-support-pip</test_depend>
 
   <export>

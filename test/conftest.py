@@ -22,8 +22,22 @@ CONFIG = ROOT / 'config'
 # A noise-free, unquantised current sensor and an exact encoder: for closed-form checks.
 EXACT = CurrentSensorConfig(noise_std=0.0, adc_bits=0, encoder_resolution=0.0)
 
-# Domain ids 60..99 for tests, offset by the process id so parallel CI runs differ.
-_DOMAINS = itertools.cycle(range(60 + os.getpid() % 10, 100, 1))
+
+def _domains(first: int = 60, last: int = 99):
+    """
+    This process's cycle of test domain ids: 60..99 split between the pytest-xdist
+    workers (gw0, gw1, ...) so two graph tests running at once never share a domain, and
+    offset by the process id so parallel CI runs differ.
+    """
+    workers = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+    worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
+    size = (last + 1 - first) // workers
+    ids = range(first + worker * size, first + (worker + 1) * size)
+    start = os.getpid() % size
+    return itertools.cycle(list(ids[start:]) + list(ids[:start]))
+
+
+_DOMAINS = _domains()
 
 
 @pytest.fixture
@@ -47,3 +61,15 @@ def rng() -> np.random.Generator:
 def domain_id() -> int:
     """A ROS_DOMAIN_ID of this test's own."""
     return next(_DOMAINS)
+
+
+def pytest_collection_modifyitems(items) -> None:
+    """
+    Run the tests marked ``long`` first, the longest (``long(rank=0)``) first of all: with
+    scripts/test.sh's two workers taking two tests at a time, they start on both workers
+    at once and the run ends on both together, not on one of them.
+    """
+    def order(item):
+        mark = item.get_closest_marker('long')
+        return (0, mark.kwargs.get('rank', 1)) if mark else (1, 0)
+    items.sort(key=order)

@@ -206,19 +206,19 @@ def _wait_for(predicate, timeout: float = 30.0) -> bool:
 def test_a_silent_host_faults_the_drive_after_its_heartbeat_time(bus):
     """
     Issue 11 §3: heartbeat lost -> the drive's safe state. The host (node 1) beats every
-    50 ms; the drive watches it with 200 ms (0x1016); the host falls silent: EMCY 8130h and
-    FAULT, not before the 200 ms.
+    50 ms; the drive watches it with 500 ms (0x1016; ten beats, so a busy machine's thread
+    jitter is no silence); the host falls silent: EMCY 8130h and FAULT, not before 500 ms.
     """
     device, master, nets = bus
     beat = nets[1].send_periodic(0x701, [0x05], 0.05)
-    master.sdo[0x1016][1].raw = 1 << 16 | 200
+    master.sdo[0x1016][1].raw = 1 << 16 | 500
     master.nmt.state = 'OPERATIONAL'
     master.state = 'OPERATION ENABLED'
-    time.sleep(0.5)                                    # beating: no fault
+    time.sleep(1.0)                                    # beating: no fault
     assert device.sm.state is State.OPERATION_ENABLED
     beat.stop()
     assert _wait_for(lambda: master.emcy.log)
-    assert time.monotonic() - device.host_seen[1] >= 0.2   # counted from the last beat
+    assert time.monotonic() - device.host_seen[1] >= 0.5   # counted from the last beat
     assert [e.code for e in master.emcy.log] == [0x8130]
     assert master.state == 'FAULT' and not device.sm.output_enabled
     assert 'heartbeat of the host (node 1) lost' in device.sm.reason

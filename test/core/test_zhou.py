@@ -185,6 +185,7 @@ def test_inconsistent_sensor_settings_are_refused():
         load_scenario(resolve_scenario('z_sinusoid'), {'position_sensor': {'lrhc_file': ''}})
 
 
+@pytest.mark.long
 def test_mrps_through_lrhc_positions_within_a_tenth_of_a_degree_of_the_encoder():
     """
     Zhou Table 5.1 on the sinusoid (p-p deg mech, running): the key claim, row 7 (MRPS +
@@ -206,6 +207,7 @@ def test_mrps_through_lrhc_positions_within_a_tenth_of_a_degree_of_the_encoder()
     assert not raw['completed'] or raw['pp_deg_mech'] > 10 * encoder['pp_running_deg_mech']
 
 
+@pytest.mark.long
 def test_every_angle_source_closes_the_loop_as_its_sensor_error_predicts():
     """
     Row 7's design on the sinusoid with each angle source: the back-EMF angle (the MRPS +

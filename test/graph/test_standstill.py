@@ -37,6 +37,7 @@ def test_start_up_through_the_graph_equals_in_process(tmp_path, domain_id, profi
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
 
 
+@pytest.mark.long
 def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     """L-redetect: the estimator holds the lost sample, the detector claims the inverter."""
     # shortened as above (8.6k samples instead of 20k): hold at the start, upset, re-detect
@@ -72,13 +73,17 @@ def test_hsm_pulse_start_up_through_the_graph_equals_in_process(tmp_path, domain
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
 
 
+@pytest.mark.long
 def test_hsm_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     """h_redetect: the estimator asks the detector for pulses again after the lost lock."""
-    cfg = load_scenario(resolve_scenario('h_redetect'), {'run': {'duration': 0.45}})
+    # shortened (6.5k samples instead of 15k): the upset at 0.04 s instead of 0.15 s; the
+    # rotor is still turning at the first attempt (0.14 s, refused), at rest at the second
+    cfg = load_scenario(resolve_scenario('h_redetect'),
+                        {'run': {'duration': 0.26, 'upset_at': 0.04}})
     summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     local = run_in_process(cfg)
-    assert local.redetections[-1][1].ok
+    assert [d.ok for _, d in local.redetections] == [False, True]
     graph = read_trace(tmp_path / 'bag')
     np.testing.assert_allclose(graph['x_hat'], local['x_hat'], rtol=0, atol=1e-12)
 

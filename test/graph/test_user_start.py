@@ -148,6 +148,7 @@ def _diagnostics(bag) -> list:
                 for st in reader.deserialize(raw, c.msgtype).status]
 
 
+@pytest.mark.long(rank=0)       # 1.5-7 min: as many 10 s pauses as the loop needs
 def test_a_paused_recorder_loses_no_sample(domain_id, tmp_path):
     """
     Before: a recorder starved on a busy machine lost 4 of 11,250 samples of /dq_currents
