@@ -20,6 +20,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/Detect.srv"
   "srv/ShiftEstimate.srv"
   "srv/HoldPosition.srv"
+  "srv/FollowField.srv"
   "srv/CommandAuthority.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )

@@ -120,6 +120,13 @@
         speed: 0.005
         current: 1.5
         position_std: 2.0e-05
+      microstep:
+        enabled: false
+        below: 40.0
+        hysteresis: 10.0
+        current: 2.0
+        damping: 0.03
+        angle_std: 30.0
     reference:
       kind: step
       positions:

@@ -12,9 +12,10 @@ import math
 
 from motor_drive.core.control.field_hold import FieldHold
 from motor_drive.core.control.identification import DAxisStaircase
+from motor_drive.core.control.microstep import Microstepper
 from motor_drive.core.control.pid_position import PidPositionController
 from motor_drive.core.control.position import ControllerConfig, PositionController
-from motor_drive.core.control.speed import SpeedController
+from motor_drive.core.control.speed import RPM, SpeedController
 from motor_drive.core.ekf import EkfConfig, make_ekf
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.estimation.bridge_fit import BridgeFit
@@ -67,6 +68,7 @@ class CommandSample:
     start_up: bool = False      # a start-up sample (DC alignment, homing), not the run's
     home_shift: float = None    # homing ended here: add this to the position estimate (m)
     hold: tuple = None          # field hold began here, (position m, std m), or ended: ()
+    follow: tuple = None        # microstepping began here, (angle std rad el,), or ended: ()
 
 
 class DriveEstimator:
@@ -95,6 +97,7 @@ class DriveEstimator:
         self._sensor_seen = False
         self._walk = ekf.resistance_walk      # the resistance state's walk in the EKF's Q
         self.held = ()        # (position m, std m) while the controller holds the field
+        self.follow = ()      # (angle std rad el,) while the controller microsteps
 
     def hold(self, held: tuple) -> None:
         """The controller froze its current vector here, (position m, std m), or () no more."""
@@ -102,6 +105,21 @@ class DriveEstimator:
             raise ConfigError(f'field hold at {held[0]} m with 1-sigma {held[1]} m: the '
                               f'position must be finite and the 1-sigma finite and > 0')
         self.held = tuple(held)
+
+    def follow_field(self, follow: tuple) -> None:
+        """The controller microsteps: the rotor follows the current vector, (std rad el,)."""
+        if follow and not (math.isfinite(follow[0]) and 0.0 < follow[0] <= math.pi):
+            raise ConfigError(f'follow_field with 1-sigma {follow[0]} rad el: it must be '
+                              f'finite, > 0 and <= pi')
+        self.follow = tuple(follow)
+
+    def _field_row(self, i_ab: tuple) -> tuple:
+        """The rotor's position as the microstepped current vector tells it (control.microstep)."""
+        z = math.atan2(i_ab[1], i_ab[0])
+        x = self.ekf.x_list()
+        d = math.remainder(z - self.ekf.theta_e, 2.0 * math.pi)
+        p = self.model.p
+        return (x[3] + d / p, (self.follow[0] / p) ** 2)
 
     def shift(self, dx: float) -> None:
         """Apply the homing correction: dx whole pole periods (m); then check the travel."""
@@ -207,10 +225,13 @@ class DriveEstimator:
         z = self._sensor_reading(meas)
         rows = self.sensor.rows if self.sensor is not None else ()
         if not meas.output_enabled:
-            self.held = ()      # no field, no hold
+            self.held = self.follow = ()      # no field, no hold
         if self.held:
             # the field holds the glider where the hold began (control.field_hold)
             rows = (*rows, (self.held[0], self.held[1] ** 2))
+        if self.follow:
+            # the rotor lags the microstepped field by its load angle (control.microstep)
+            rows = (*rows, self._field_row(meas.i_ab))
         self.ekf.update(meas.i_ab, rows)
         x = self.ekf.x_list()
         # while the staircase runs, the model it identifies is not yet the EKF's: no verdict
@@ -250,6 +271,8 @@ class DriveController:
         self.staircase = DAxisStaircase(*identification)
         self.cfg = cfg
         self.hold = FieldHold(cfg.field_hold, T_s) if cfg.field_hold.enabled else None
+        self.microstep = (Microstepper(cfg.microstep, model.p, T_s) if cfg.microstep.enabled
+                          else None)
         if cfg.design == 'pi_speed':      # Persson §7.5: the reference is a speed
             self.core = SpeedController(model, cfg.speed, cfg.i_max, T_s, u_max)
         elif cfg.design == 'pid_position':      # Zhou §2.4
@@ -277,6 +300,8 @@ class DriveController:
         self.core.reset()
         if self.hold is not None:
             self.hold.reset()
+        if self.microstep is not None:
+            self.microstep.reset()
 
     def restart(self) -> None:
         """Re-detection succeeded: clear the fault and home again if configured."""
@@ -342,6 +367,8 @@ class DriveController:
             return self.disabled(meas.k, x_ref)
         if self.hold is not None:
             return self._held(meas, theta, v_p, x_p, x_ref, load)
+        if self.microstep is not None:
+            return self._microstepped(meas, theta, v_p, x_p, ref, load)
         out = self.core.step(meas.i_ab, theta, v_p, x_p, ref, load)
         return self._command(meas.k, out, theta, x_ref)
 
@@ -361,6 +388,24 @@ class DriveController:
             return self._command(meas.k, out, h.theta, x_ref, **extra)
         out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref, load)
         return self._command(meas.k, out, theta, x_ref, **extra)
+
+    def _microstepped(self, meas, theta: float, v_p: float, x_p: float, w_ref: float,
+                      load: float) -> CommandSample:
+        """Below the sensorless range, the field turned open loop (control.microstep)."""
+        ms = self.microstep
+        change = ms.step(w_ref, v_p, theta)
+        extra = {}
+        if change == 'enter':
+            extra['follow'] = (math.radians(ms.cfg.angle_std),)
+        elif change == 'leave':
+            extra['follow'] = ()
+            self.core.reset()       # the speed PI starts afresh on the EKF's angle
+        if ms.active:
+            i_q = ms.cfg.damping * (w_ref - v_p) / RPM
+            out = self.core.hold(meas.i_ab, ms.theta, ms.cfg.current, i_q)
+            return self._command(meas.k, out, ms.theta, w_ref, **extra)
+        out = self.core.step(meas.i_ab, theta, v_p, x_p, w_ref, load)
+        return self._command(meas.k, out, theta, w_ref, **extra)
 
     def _identify(self, meas, theta: float, x_p: float) -> CommandSample:
         """

@@ -379,6 +379,8 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
             estimator.shift(cmd.home_shift)
         if cmd.hold is not None:
             estimator.hold(cmd.hold)
+        if cmd.follow is not None:
+            estimator.follow_field(cmd.follow)
         plant.apply(cmd.u_ab, cmd.enabled)
         if cmd.start_up:
             trace.start_up_samples += 1

@@ -3,8 +3,9 @@ ekf_estimator: stator-frame EKF (Persson §4.6) on the measurement stream.
 
 Publishes ``estimator_state`` for every measurement k, ``joint_states`` for robot stacks,
 and serves ``~/reset`` (ResetEstimator), ``~/shift`` (ShiftEstimate, the homing
-correction) and ``~/hold`` (HoldPosition, the controller's field hold: core.control.
-field_hold). With ``startup.redetect`` a lost lock asks ``standstill_detector/detect`` for
+correction), ``~/hold`` (HoldPosition, the controller's field hold: core.control.
+field_hold) and ``~/follow_field`` (FollowField, the stepper microstepped: core.control.
+microstep). With ``startup.redetect`` a lost lock asks ``standstill_detector/detect`` for
 a new detection once the glider has had time to come to rest (core.startup.Redetection);
 the estimate of that sample is held until the answer, so the loop stays in lock-step and
 the graph re-detects at the same sample as the in-process runner. A malformed measurement
@@ -17,7 +18,8 @@ import dataclasses
 import time
 
 from motor_drive_msgs.msg import EstimatorState, Measurement, StandstillResult
-from motor_drive_msgs.srv import Detect, HoldPosition, ResetEstimator, ShiftEstimate
+from motor_drive_msgs.srv import (Detect, FollowField, HoldPosition, ResetEstimator,
+                                  ShiftEstimate)
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -85,6 +87,7 @@ class EkfEstimatorNode(Node):
         self.create_service(ResetEstimator, '~/reset', self.on_reset)
         self.create_service(ShiftEstimate, '~/shift', self.on_shift)
         self.create_service(HoldPosition, '~/hold', self.on_hold)
+        self.create_service(FollowField, '~/follow_field', self.on_follow_field)
         self.detect = self.create_client(Detect, 'standstill_detector/detect')
         if self.redetect is not None:
             self.create_timer(0.25, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -123,6 +126,17 @@ class EkfEstimatorNode(Node):
             self.diag.set(ERROR, f'hold refused: {exc}')
             return response
         response.success, response.message = True, 'held' if held else 'released'
+        return response
+
+    def on_follow_field(self, request, response):
+        """The controller's microstepping began or ended, before the next sample."""
+        try:
+            self.estimator.follow_field((request.angle_std,) if request.active else ())
+        except ConfigError as exc:
+            response.success, response.message = False, str(exc)
+            self.diag.set(ERROR, f'follow_field refused: {exc}')
+            return response
+        response.success, response.message = True, 'following' if request.active else 'ended'
         return response
 
     def on_standstill(self, msg: StandstillResult) -> None:

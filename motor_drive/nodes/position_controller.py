@@ -7,7 +7,8 @@ disabled; ``~/clear_fault`` re-enables it. ``position_command`` (std_msgs/Float6
 overrides the configured reference profile. With ``startup.homing`` the first samples home
 the axis (core.homing); when the stall is found, the estimator's ``~/shift`` applies the
 correction before this node answers that sample, so sample k+1 is estimated homed. The
-field hold (core.control.field_hold) tells ``~/hold`` the same way where it holds.
+field hold (core.control.field_hold) tells ``~/hold`` the same way where it holds, and
+microstepping (core.control.microstep) ``~/follow_field`` where it begins and ends.
 """
 
 import dataclasses
@@ -15,7 +16,7 @@ import math
 import time
 
 from motor_drive_msgs.msg import DqCurrents, EstimatorState, Measurement, VoltageCommand
-from motor_drive_msgs.srv import HoldPosition, ShiftEstimate
+from motor_drive_msgs.srv import FollowField, HoldPosition, ShiftEstimate
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64
@@ -23,6 +24,7 @@ from std_srvs.srv import Trigger
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.control.field_hold import FieldHoldConfig
+from motor_drive.core.control.microstep import MicrostepConfig
 from motor_drive.core.profiles import make_profile
 from motor_drive.core.scenario import drive_controller
 from motor_drive.nodes import conversions as conv
@@ -30,9 +32,10 @@ from motor_drive.nodes.common import Diagnostics, ERROR, OK, publish_loop, run, 
 from motor_drive.nodes.params import declare_config, declare_drive_config, read_config
 from motor_drive.nodes.qos import LOCKSTEP, STATUS
 
-# the field hold's state goes on across a re-tune, so its settings may not change under it
-FIELD_HOLD_KEYS = tuple(f'controller.field_hold.{f.name}'
-                        for f in dataclasses.fields(FieldHoldConfig))
+# the field hold's and the microstepping's state go on across a re-tune, so their settings
+# may not change under them
+STATE_KEYS = (*(f'controller.field_hold.{f.name}' for f in dataclasses.fields(FieldHoldConfig)),
+              *(f'controller.microstep.{f.name}' for f in dataclasses.fields(MicrostepConfig)))
 
 __all__ = ['PositionControllerNode', 'PositionControllerSettings', 'main']
 
@@ -63,7 +66,7 @@ class PositionControllerNode(Node):
         # feedback source may not: the estimator-status trip depends on it
         self.cfg_class, self.cfg = declare_drive_config(
             self, writable=('controller.', 'reference.'),
-            read_only=('controller.feedback', *FIELD_HOLD_KEYS))
+            read_only=('controller.feedback', *STATE_KEYS))
         self.settings = declare_config(self, PositionControllerSettings,
                                        PositionControllerSettings(), prefix='node.')
         cfg = self.cfg
@@ -89,6 +92,7 @@ class PositionControllerNode(Node):
         self.create_service(Trigger, '~/clear_fault', self.on_clear_fault)
         self.shift_client = self.create_client(ShiftEstimate, 'ekf_estimator/shift')
         self.hold_client = self.create_client(HoldPosition, 'ekf_estimator/hold')
+        self.follow_client = self.create_client(FollowField, 'ekf_estimator/follow_field')
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, '
@@ -101,7 +105,7 @@ class PositionControllerNode(Node):
         self.controller = drive_controller(self.cfg)
         # the latched fault, the scenario clock, a homing move and the offsets go on
         for name in ('fault', 'estimator_fault', 't0', 'homing', 'homings', 'offsets',
-                     'staircase', 'hold'):
+                     'staircase', 'hold', 'microstep'):
             setattr(self.controller, name, getattr(old, name))
         self.reference = make_profile(self.cfg.reference)
         self.diag.set(self.diag.level, f're-tuned: i_max {self.cfg.controller.i_max} A, '
@@ -193,6 +197,13 @@ class PositionControllerNode(Node):
             self.tell_estimator(cmd, meas.t, self.hold_client, req, 'field hold',
                                 f'field hold at {1e3 * req.position:.3f} mm' if cmd.hold
                                 else 'field hold released')
+        elif cmd.follow is not None:
+            req = FollowField.Request(active=bool(cmd.follow))
+            if cmd.follow:
+                req.angle_std = cmd.follow[0]
+            self.tell_estimator(cmd, meas.t, self.follow_client, req, 'microstepping',
+                                'microstepping below the sensorless range' if cmd.follow
+                                else 'microstepping ended: on the estimate again')
         else:
             self.publish(cmd, meas.t)
 

@@ -130,6 +130,25 @@ def test_the_hybrid_stepper_runs_through_the_same_nodes(tmp_path, domain_id):
                                    err_msg=name)
 
 
+def test_microstepping_runs_through_the_same_nodes(tmp_path, domain_id):
+    """
+    The stepper microstepped below its sensorless range and back (control.microstep): the
+    controller tells the estimator through ``ekf_estimator/follow_field`` before the sample,
+    as in-process; the trajectory equals in-process to 1e-12 on the real-motor plant.
+    """
+    cfg = load_scenario(resolve_scenario('h_low_speed'), {
+        'run': {'duration': 0.1}, 'reference': {'t_start': 0.01, 'period': 0.05}}, 'real_motor')
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    graph = read_trace(tmp_path / 'bag')
+    local = run_in_process(cfg)
+    microstepped = local['i_dq_ref'][:, 0] == cfg.controller.microstep.current
+    assert microstepped.any() and not microstepped[-1]       # entered, and left again
+    for name in ('x_hat', 'x_true', 'u_ab', 'i_dq_ref'):
+        np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+
+
 def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, domain_id):
     """
     Issue 8: the real-motor start (offset calibration, d-axis staircase, the bridge fitted

@@ -9,6 +9,7 @@ import dataclasses
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.control.field_hold import FieldHoldConfig
+from motor_drive.core.control.microstep import MicrostepConfig
 from motor_drive.core.control.lq import lq_gains, position_plant
 from motor_drive.core.control.output import ControlOutput
 from motor_drive.core.control.pi import PiController
@@ -90,6 +91,7 @@ class ControllerConfig:
     speed: SpeedPiConfig = SpeedPiConfig()
     pid: PidPositionConfig = PidPositionConfig()
     field_hold: FieldHoldConfig = FieldHoldConfig()
+    microstep: MicrostepConfig = MicrostepConfig()
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -98,6 +100,13 @@ class ControllerConfig:
             raise ConfigError(f'field_hold needs design = lq_position, not {self.design!r}')
         if hold.enabled and hold.current > self.i_max:
             raise ConfigError(f'field_hold.current = {hold.current} A must be <= i_max = '
+                              f'{self.i_max} A')
+        step = self.microstep
+        if step.enabled and self.design != 'pi_speed':
+            raise ConfigError(f'microstep needs design = pi_speed (the stepper), not '
+                              f'{self.design!r}')
+        if step.enabled and step.current > self.i_max:
+            raise ConfigError(f'microstep.current = {step.current} A must be <= i_max = '
                               f'{self.i_max} A')
         if self.hold_current > self.i_max:
             raise ConfigError(f'hold_current = {self.hold_current} A must be <= i_max = '
