@@ -24,6 +24,7 @@
       drive_watch: 1.0            # s: the drive faults if the host is silent this long
       drive_timeout: 2.0          # s: the drive counts as lost after this long silent
       sdo_timeout: 5.0            # s
+      boot_timeout: 60.0          # s: configure waits this long for the drive's boot-up
       eds: ''                     # the drive's EDS file ('': the standard CiA 402 objects)
       wait_for_answer: true       # lock-step SYNC (a simulated drive); false: free-running
     follower:

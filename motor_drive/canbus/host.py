@@ -55,6 +55,9 @@ class HostConfig:
         'without its heartbeat or a TPDO'))
     sdo_timeout: float = dataclasses.field(default=5.0, metadata=spec(
         's', gt=0.0, le=60.0, doc='SDO response timeout'))
+    boot_timeout: float = dataclasses.field(default=60.0, metadata=spec(
+        's', gt=0.0, le=3600.0, doc='configure waits this long for the drive to be on the '
+        'bus (its boot-up, a heartbeat or an SDO answer)'))
     wait_for_answer: bool = True
     eds: str = dataclasses.field(default='', metadata=spec(
         doc="the drive's EDS file ('': the CiA 402 objects of motor_drive's dictionary)"))
@@ -108,6 +111,8 @@ class DriveHost:
     def configure(self) -> None:
         """Map, watch, mode, start; raise ConfigError naming what the drive lacks."""
         node, cfg = self.node, self.cfg
+        self.network.subscribe(0x700 + cfg.node_id, self._on_heartbeat)
+        self._wait_for_drive()
         node.nmt.state = 'PRE-OPERATIONAL'
         node.tpdo.read()
         node.rpdo.read()
@@ -122,12 +127,37 @@ class DriveHost:
         if 3 in node.tpdo and [v.index for v in node.tpdo[3]] == [0x2000, 0x2001]:
             node.tpdo[3].add_callback(self._on_tpdo3)      # a motor_drive drive's extras
         node.emcy.add_callback(lambda e: self.emcy.append((e.code, time.time())))
-        self.network.subscribe(0x700 + cfg.node_id, self._on_heartbeat)
         self._heartbeat = self.network.send_periodic(0x700 + cfg.host_id, [0x05],
                                                      cfg.host_heartbeat)
         node.nmt.state = 'OPERATIONAL'
         self.feedback.statusword = node.sdo[0x6041].raw
         self.feedback.position = node.sdo[0x6064].raw
+
+    def _wait_for_drive(self) -> None:
+        """
+        Configure a drive only once it is on the bus (CiA 302's boot-up wait): an SDO sent
+        before the drive listens is lost, and its timeout then fails the configure (seen
+        on a loaded machine: the boot-up came 144 ms after the host's first request). The
+        drive is there at its boot-up or heartbeat, or, without a heartbeat, when it
+        answers an SDO upload of 0x1000 (device type, CiA 301 mandatory).
+        """
+        deadline = time.monotonic() + self.cfg.boot_timeout
+        while time.monotonic() < deadline:
+            seen_by = min(deadline, time.monotonic() + 1.0)
+            while self.drive_seen is None and time.monotonic() < seen_by:
+                time.sleep(0.01)
+            if self.drive_seen is not None:
+                return
+            try:
+                self.node.sdo.upload(0x1000, 0)
+                return
+            except canopen.SdoAbortedError:
+                return        # it answered: there, without a device type
+            except canopen.SdoCommunicationError:
+                pass          # not booted yet: its heartbeat, or the next upload
+        raise ConfigError(f'drive {self.cfg.node_id}: not on the bus within '
+                          f'{self.cfg.boot_timeout:g} s (no boot-up, heartbeat or SDO '
+                          f'answer; host.boot_timeout)')
 
     def _check_mapping(self) -> None:
         rpdo = [v.index for v in self.node.rpdo[1]] if self.node.rpdo[1].enabled else []

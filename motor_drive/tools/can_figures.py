@@ -25,7 +25,11 @@ def bus_cycles(blf_path, node_id: int) -> dict:
     6064h, little-endian).
     """
     rows, rpdo = [], (0, 0)
-    for f in can.BLFReader(str(blf_path)):
+    # in time order, not the file's: a sent frame is written once its send returned, and
+    # the answer to it can be written before that (seen on a loaded machine); its stamp
+    # is taken before it leaves (canbus.bus), an answer's when it arrives
+    frames = sorted(can.BLFReader(str(blf_path)), key=lambda f: f.timestamp)
+    for f in frames:
         if f.arbitration_id == 0x200 + node_id and not f.is_rx:
             rpdo = struct.unpack_from('<Hi', bytes(f.data))
         elif f.arbitration_id == 0x80 and not f.is_rx:

@@ -7,6 +7,7 @@ RPDO1, a move by CSP targets one per SYNC, faults by EMCY, the heartbeats both w
 import itertools
 import math
 import os
+import threading
 import time
 
 import canopen
@@ -102,6 +103,46 @@ def test_a_mapping_without_the_cyclic_data_is_refused_by_name(pair):
     mapping[0].raw = 0                              # the drive maps nothing there
     with pytest.raises(ConfigError, match=r'drive 5: its PDO mapping lacks TPDO2 606Ch'):
         pair.host.configure()
+
+
+def test_a_drive_that_boots_after_the_host_began_is_configured():
+    """
+    Before: the host sent its first SDO at once, and a drive booting 144 ms later (a
+    loaded machine) never answered it: configure failed after the SDO timeout. The host
+    now waits for the drive's boot-up, then configures it.
+    """
+    channel = f'motor_drive_host_{os.getpid()}_{next(_CHANNELS)}'
+    nets = [canopen.Network(), canopen.Network()]
+    for net in nets:
+        net.connect(interface='virtual', channel=channel)
+    host = DriveHost(nets[1], HostConfig(sdo_timeout=0.3))
+    done = []
+    thread = threading.Thread(target=lambda: done.append(host.configure() or 'ok'))
+    thread.start()
+    time.sleep(0.5)                 # the host is waiting; the drive is not yet on the bus
+    assert thread.is_alive() and not done
+    cfg = load_scenario(resolve_scenario('z_sinusoid'), QUIET)
+    device = DriveDevice(nets[0], 5, SimulatedAxis(cfg), unit='rad')
+    try:
+        thread.join(30.0)
+        assert done == ['ok'] and device.node.nmt.state == 'OPERATIONAL'
+    finally:
+        host.close()
+        device.close()
+        for net in nets:
+            net.disconnect()
+
+
+def test_a_drive_that_never_boots_is_named():
+    channel = f'motor_drive_host_{os.getpid()}_{next(_CHANNELS)}'
+    net = canopen.Network()
+    net.connect(interface='virtual', channel=channel)
+    try:
+        host = DriveHost(net, HostConfig(sdo_timeout=0.2, boot_timeout=1.0))
+        with pytest.raises(ConfigError, match=r'drive 5: not on the bus within 1 s'):
+            host.configure()
+    finally:
+        net.disconnect()
 
 
 def test_a_silent_drive_is_reported_lost_after_its_timeout():
