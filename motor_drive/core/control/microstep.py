@@ -31,7 +31,7 @@ class MicrostepConfig:
         doc='beyond the thesis: open-loop microstepping below the sensorless speed range'))
     below: float = dataclasses.field(default=40.0, metadata=spec(
         'rpm', gt=0.0, le=1e4, source='Persson §7.7: sensorless from 30-40 rpm',
-        doc='|speed reference| below this: open loop'))
+        doc='|speed reference| and |speed estimate| below this: open loop'))
     hysteresis: float = dataclasses.field(default=10.0, metadata=spec(
         'rpm', ge=0.0, le=1e4, doc='back on the EKF above below + this'))
     current: float = dataclasses.field(default=2.0, metadata=spec(
