@@ -94,6 +94,7 @@ class DriveHost:
         self.drive_seen = None        # monotonic time of the drive's last heartbeat
         self.effort_per_count = 1e-3  # N m (or N) per count of 0x6077
         self._answered = threading.Event()
+        self._beating = threading.Event()     # the drive's boot-up or a heartbeat came
         self._heartbeat = None
         self.sent_cycles = 0
 
@@ -143,10 +144,7 @@ class DriveHost:
         """
         deadline = time.monotonic() + self.cfg.boot_timeout
         while time.monotonic() < deadline:
-            seen_by = min(deadline, time.monotonic() + 1.0)
-            while self.drive_seen is None and time.monotonic() < seen_by:
-                time.sleep(0.01)
-            if self.drive_seen is not None:
+            if self._beating.wait(min(1.0, max(0.0, deadline - time.monotonic()))):
                 return
             try:
                 self.node.sdo.upload(0x1000, 0)
@@ -205,6 +203,7 @@ class DriveHost:
 
     def _on_heartbeat(self, _can_id, _data, _timestamp) -> None:
         self.drive_seen = time.monotonic()
+        self._beating.set()
 
     def cycle(self, target: float, answer_timeout: float = 10.0, bits: int = 0) -> bool:
         """
