@@ -193,6 +193,9 @@
       - 0.5
       - 1.0
       - 2.0
+      bridge_identification_turn: 0.0
+      bridge_identification_turn_current: 0.0
+      bridge_identification_turn_time: 0.5
       homing: true
       homing_speed: 0.2
       homing_current: 1.5

@@ -18,3 +18,10 @@ load:
   coulomb: 3.0
 controller:
   i_max: 4.0
+# On the real motor (whose profile runs the power-on identification), the identification's
+# staircase turns its frame a quarter period out and back at 4 A: the current sensors' gain
+# error, which at rest reads as a creep of the estimate (core.control.identification).
+# The exact model has no identification, so no turn.
+startup:
+  bridge_identification_turn: 90.0
+  bridge_identification_turn_current: 4.0

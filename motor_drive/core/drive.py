@@ -11,7 +11,7 @@ import dataclasses
 import math
 
 from motor_drive.core.control.field_hold import FieldHold
-from motor_drive.core.control.identification import DAxisStaircase
+from motor_drive.core.control.identification import DAxisStaircase, IdentificationPlan
 from motor_drive.core.control.microstep import Microstepper
 from motor_drive.core.control.pid_position import PidPositionController
 from motor_drive.core.control.position import ControllerConfig, PositionController
@@ -77,12 +77,13 @@ class DriveEstimator:
     def __init__(self, model: MotorParams, ekf: EkfConfig, monitor: LockMonitorConfig,
                  T_s: float, x0: float, x0_std: float = 0.0, homing: bool = False,
                  sensor: PositionSensor = None, calibration_samples: int = 0,
-                 identification: tuple = (0, 0)) -> None:
+                 identification: IdentificationPlan = IdentificationPlan()) -> None:
         self.model = model
         # the same first samples as the controller's (it holds the output off for them)
         self.offsets = CurrentOffsets(calibration_samples)
-        # then the controller's d-axis staircase (levels, samples): R and the bridge's drop
-        self.bridge = BridgeFit(*identification, model.phases)
+        # then the controller's d-axis staircase: R and the bridge's drop (and the turn: the
+        # current sensors' gain error)
+        self.bridge = BridgeFit(identification, model.phases)
         if self.bridge.collecting and not ekf.estimate_resistance:
             raise ConfigError('startup.bridge_identification needs ekf.estimate_resistance '
                               '= true')
@@ -177,16 +178,17 @@ class DriveEstimator:
 
     def _identify(self, meas: MeasurementSample) -> None:
         """
-        A sample of the controller's d-axis staircase; after the last, take the fit and start
-        the EKF again where the staircase began: the field held the glider there, while the
-        EKF, its bridge model not yet fitted, read the bridge's error as a speed.
+        A sample of the controller's d-axis staircase (and turn); after the last, take the
+        fit and start the EKF again where the staircase began: the field held the glider
+        there (and brought it back), while the EKF, its bridge model not yet fitted, read
+        the bridge's error as a speed.
         """
         if self.bridge.count == 0:
             # the controller freezes its frame at the same estimate (control.identification)
             x = self.ekf.x_list()
             self._id_start = (x[3], math.sqrt(self.ekf.P_array()[3, 3]), self.ekf.theta_e)
         self.bridge.add(meas.i_ab, meas.u_ab, self._id_start[2])
-        if self.bridge.result is None:
+        if self.bridge.collecting:
             return
         R, U, fade, residual = self.bridge.result
         R0 = self.model.R
@@ -195,10 +197,22 @@ class DriveEstimator:
                                   f'{R0:.3g}), drop {U:.3g} V per leg, residual '
                                   f'{residual:.3g} V')
             return
+        i_ab = meas.i_ab
+        C = self.bridge.correction
+        if C is not None:
+            error = max(abs(C[0, 0] - 1.0), abs(C[0, 1]), abs(C[1, 1] - 1.0))
+            if not error < 0.2:
+                self.monitor.fault = (f'bridge identification failed: the current sensors\' '
+                                      f'gains differ by {100 * error:.3g} % (limit 20 %)')
+                return
+            # the EKF's readings from now on; the controller's current loops keep theirs
+            # (a force 0.6 % off at worst, which the load estimate takes up)
+            self.offsets.correction = tuple(map(tuple, C.tolist()))
+            i_ab = tuple((C @ i_ab).tolist())
         self.ekf.reset(*self._id_start[:2])
         # the last step's current still flows: an EKF restarted at zero current would read
         # the difference as motion (Persson §4.9's x0 assumes the current off)
-        self.ekf.set_currents(meas.i_ab)
+        self.ekf.set_currents(i_ab)
         # the fit's own spread is far below the heating the walk has to follow
         self.ekf.set_resistance(R, 0.02 * R)
         self.bridge_drop, self.bridge_fade = U, fade
@@ -265,10 +279,11 @@ class DriveController:
 
     def __init__(self, model: MotorParams, cfg: ControllerConfig, T_s: float,
                  u_max: float, homing=None, resume: bool = False,
-                 calibration_samples: int = 0, identification: tuple = ((), 0)) -> None:
+                 calibration_samples: int = 0,
+                 identification: IdentificationPlan = IdentificationPlan()) -> None:
         self.model = model
         self.offsets = CurrentOffsets(calibration_samples)
-        self.staircase = DAxisStaircase(*identification)
+        self.staircase = DAxisStaircase(identification)
         self.cfg = cfg
         self.hold = FieldHold(cfg.field_hold, T_s) if cfg.field_hold.enabled else None
         self.microstep = (Microstepper(cfg.microstep, model.p, T_s) if cfg.microstep.enabled
@@ -409,11 +424,11 @@ class DriveController:
 
     def _identify(self, meas, theta: float, x_p: float) -> CommandSample:
         """
-        A sample of the d-axis staircase on the frame of its first sample: no force, the
-        field holds the glider; the estimate, its bridge not yet fitted, would wander.
+        A sample of the d-axis staircase on the frame of its first sample (then turning with
+        the plan): no force, the field holds (or carries) the glider; the estimate, its
+        bridge not yet fitted, would wander.
         """
-        i_d_ref = self.staircase.step(x_p, theta)
-        th = self.staircase.theta
+        i_d_ref, th = self.staircase.step(x_p, theta)
         out = self.core.hold(meas.i_ab, th, i_d_ref, 0.0)
         return self._command(meas.k, out, th, self.staircase.position, start_up=True)
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from motor_drive.core.config import (check_fields, config_dir, from_dict, load_yaml, spec,
                                      unflatten)
+from motor_drive.core.control.identification import IdentificationPlan
 from motor_drive.core.control.position import ControllerConfig
 from motor_drive.core.drive import DriveController, DriveEstimator, STATUS_TRACKING
 from motor_drive.core.ekf import EkfConfig
@@ -116,6 +117,10 @@ class DriveConfig:
         elif self.startup.homing:
             raise ConfigError(f'startup.homing needs controller.design = lq_position, not '
                               f'{self.controller.design!r} (homing is a position move)')
+        turn_current = self.startup.bridge_identification_turn_current
+        if turn_current > self.controller.i_max:
+            raise ConfigError(f'startup.bridge_identification_turn_current = {turn_current} A '
+                              f'is above controller.i_max = {self.controller.i_max} A')
 
     def _check_sensor(self) -> None:
         """The controller's feedback, the estimator's position sensor and the plant's MRPS agree."""
@@ -247,7 +252,7 @@ def after_power_on(cfg: DriveConfig) -> DriveConfig:
     Move the step by the drive's fixed power-on sequence (offset calibration, identification)
     so that it meets the motion the scenario describes, not the identification.
     """
-    n = calibration_samples(cfg) + identification_samples(cfg)
+    n = calibration_samples(cfg) + identification_plan(cfg).n_samples
     if not cfg.load.timed or not n:
         return cfg
     load = dataclasses.replace(cfg.load, step_time=cfg.load.step_time + n * cfg.inverter.T_s)
@@ -259,9 +264,17 @@ def calibration_samples(cfg: DriveConfig) -> int:
     return int(round(cfg.startup.current_calibration / cfg.drive_T_s))
 
 
-def identification_samples(cfg: DriveConfig) -> int:
-    """Samples of the d-axis staircase after the calibration (estimator and controller)."""
-    return int(round(cfg.startup.bridge_identification / cfg.drive_T_s))
+def identification_plan(cfg: DriveConfig) -> IdentificationPlan:
+    """The d-axis staircase (and turn) after the calibration (estimator and controller)."""
+    st = cfg.startup
+    turn = st.bridge_identification_turn
+    return IdentificationPlan(
+        levels=st.bridge_identification_levels,
+        staircase_samples=int(round(st.bridge_identification / cfg.drive_T_s)),
+        sweep=math.radians(turn),
+        sweep_samples=int(round(st.bridge_identification_turn_time / cfg.drive_T_s)) if turn
+        else 0,
+        sweep_current=st.bridge_identification_turn_current)
 
 
 def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
@@ -273,8 +286,7 @@ def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
     est = DriveEstimator(cfg.drive_model, cfg.ekf, cfg.monitor, cfg.drive_T_s,
                          cfg.run.x0 + cfg.run.estimate_offset, homing=cfg.startup.homing,
                          sensor=sensor, calibration_samples=calibration_samples(cfg),
-                         identification=(len(cfg.startup.bridge_identification_levels),
-                                         identification_samples(cfg)))
+                         identification=identification_plan(cfg))
     if cfg.run.upset_at >= 0.0:
         est.upset = (int(round(cfg.run.upset_at / cfg.inverter.T_s)),
                      cfg.run.upset_angle / 360.0 * cfg.drive_model.pole_period)
@@ -287,8 +299,7 @@ def drive_controller(cfg: DriveConfig) -> DriveController:
                            cfg.startup if cfg.startup.homing else None,
                            resume=cfg.startup.redetect,
                            calibration_samples=calibration_samples(cfg),
-                           identification=(cfg.startup.bridge_identification_levels,
-                                           identification_samples(cfg)))
+                           identification=identification_plan(cfg))
 
 
 def build_blocks(cfg: DriveConfig):

@@ -56,6 +56,21 @@ class StartupConfig:
     bridge_identification_levels: tuple[float, ...] = dataclasses.field(
         default=(0.25, 0.5, 1.0, 2.0), metadata=spec(
             'A', gt=0.0, le=100.0, doc='the staircase\'s d-axis currents, in equal steps'))
+    bridge_identification_turn: float = dataclasses.field(default=0.0, metadata=spec(
+        'deg el', ge=0.0, le=360.0, doc='after the staircase, turn its frame by this much and '
+        'back, and fit the current sensors\' gain error to the d-axis voltage '
+        '(control.identification; 0: none, 90 or more: all of it; the rotor moves with the '
+        'field)'))
+    bridge_identification_turn_current: float = dataclasses.field(default=0.0, metadata=spec(
+        'A', ge=0.0, le=100.0, doc='the d-axis current while the frame turns (0: the '
+        'staircase\'s last level). The turn\'s signal R i grows with it and the error '
+        'that friction makes of it (the EMF\'s part along a current that leads the rotor by '
+        'the friction\'s load angle) falls with it: their ratio goes as 1 / i^2'))
+    bridge_identification_turn_time: float = dataclasses.field(default=0.5, metadata=spec(
+        's', gt=0.0, le=10.0, doc='the turn\'s duration, out and back: several periods of '
+        'the rotor\'s ringing in the field, which the turn would otherwise excite (the ETEL '
+        'glider rings at 12 Hz: after a turn of 0.1 s it still swung, and the EKF restarted '
+        '22 mm off; 0.2 s and more are fine)'))
     homing: bool = dataclasses.field(default=False, metadata=spec(
         doc='after detection, find the pole pair at the lower end stop (beyond the thesis)'))
     homing_speed: float = dataclasses.field(default=0.2, metadata=spec(

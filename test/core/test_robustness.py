@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from motor_drive.core.errors import ConfigError
+from motor_drive.core.inverter import phase_currents, stator_currents
 from motor_drive.core.loads import LoadConfig
 from motor_drive.core.scenario import (build_blocks, calibration_samples,
-                                      identification_samples, load_scenario, run_in_process)
+                                      identification_plan, load_scenario, run_in_process)
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.scenarios import resolve_scenario
 
@@ -147,7 +148,7 @@ def test_the_bridge_identification_finds_the_plants_bridge_and_resistance(scenar
     """
     cfg = load_scenario(resolve_scenario(scenario), profile='real_motor')
     plant, estimator, controller, reference = build_blocks(cfg)
-    n = calibration_samples(cfg) + identification_samples(cfg)
+    n = calibration_samples(cfg) + identification_plan(cfg).n_samples
     for _ in range(n):
         meas = plant.measure()
         cmd = controller.step(meas, estimator.step(meas), reference)
@@ -172,6 +173,78 @@ def test_the_bridge_identification_finds_the_plants_bridge_and_resistance(scenar
     assert estimator.monitor.locked
 
 
+def _run_power_on(cfg, extra: int = 0):
+    """The blocks of ``cfg`` after its power-on calibration and identification (+ extra)."""
+    plant, estimator, controller, reference = build_blocks(cfg)
+    for _ in range(calibration_samples(cfg) + identification_plan(cfg).n_samples + extra):
+        meas = plant.measure()
+        cmd = controller.step(meas, estimator.step(meas), reference)
+        plant.apply(cmd.u_ab, cmd.enabled)
+        plant.advance()
+    return plant, estimator, cmd
+
+
+def _sensor_gain_matrix(gains: tuple) -> np.ndarray:
+    """
+    What the drive's current sensors make of a true stator-frame current: the phase currents
+    (inverse Clarke, or the two windings), each read with its gain, then Clarke (3.4).
+    """
+    cols = [stator_currents(tuple(g * i for g, i in zip(gains, phase_currents(*e, len(gains)))))
+            for e in np.eye(2)]
+    return np.array(cols).T
+
+
+def test_the_turn_finds_the_current_sensors_gain_error():
+    """
+    The identification's quarter turn on the real motor, as l_hold_load runs it (90 deg el
+    out and back at 4 A), whose phase sensors' gains are 1.01 / 0.99 / 1.005. A symmetric
+    winding makes the voltage at rest R times the true current, so the fitted correction is
+    the inverse of the sensors' gain matrix up to the mean gain: its symmetric part, within
+    0.1 % (the gains' spread is 0.6 %). The glider is back where the staircase held it,
+    within 2 % of a pole period, and the lock holds.
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'), profile='real_motor')
+    assert cfg.startup.bridge_identification_turn == 90.0
+    plant, estimator, _ = _run_power_on(cfg)
+    inverse = np.linalg.inv(_sensor_gain_matrix(cfg.plant.current_gain))
+    expected = 0.5 * (inverse + inverse.T) / (0.5 * np.trace(inverse))
+    fitted = np.array(estimator.offsets.correction)
+    assert np.max(np.abs(expected - np.eye(2))) > 0.005       # there is something to find
+    np.testing.assert_allclose(fitted, expected, atol=1e-3)
+    assert abs(plant.truth().position - cfg.run.x0) < 0.02 * cfg.motor.pole_period
+    assert estimator.monitor.locked
+
+
+def test_sensors_whose_gains_make_no_sense_are_refused_by_name():
+    """
+    A phase sensor at 60 % of its gain (a wrong shunt, a broken amplifier): the turn's fit is
+    far from a gain error a drive can correct (limit 20 %), the estimator says so and the
+    controller never enables the output.
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'),
+                        {'plant': {'current_gain': [0.6, 1.0, 1.0]}}, profile='real_motor')
+    _plant, estimator, cmd = _run_power_on(cfg, extra=10)
+    assert estimator.monitor.fault.startswith("bridge identification failed: the current "
+                                              "sensors' gains differ by ")
+    assert not cmd.enabled
+
+
+@pytest.mark.parametrize('turn', [90.0, 0.0])
+def test_the_held_table_load_on_the_real_motor_needs_the_turn(turn):
+    """
+    The 30 -> 50 mm step into the force table with 3 N of dry friction, the load fed
+    forward and the field hold on, on the real motor. Without the turn, the sensors' gain
+    error is a q-axis voltage of R x 0.4 % x i_q at rest, 10 mm/s of creep of the estimate
+    (error / K_m) before the hold begins; with it, the glider ends within the issue's 0.3 mm.
+    """
+    cfg = load_scenario(resolve_scenario('l_table_load'), {
+        'controller': {'load_feedforward': True, 'field_hold.enabled': True},
+        'startup': {'bridge_identification_turn': turn}}, profile='real_motor')
+    tr = run_in_process(cfg)
+    assert not np.any(tr['status'] == 2)
+    assert (abs(tr['x_true'][-1] - 0.05) <= 0.3e-3) == bool(turn)
+
+
 def test_an_identification_that_makes_no_sense_is_refused_by_name():
     """
     A winding 90 x what the drive was told (a wrong motor file, a failing connection): the
@@ -182,7 +255,7 @@ def test_an_identification_that_makes_no_sense_is_refused_by_name():
                                                    'model_error': {'R': 0.3}},
                         profile='real_motor')
     plant, estimator, controller, reference = build_blocks(cfg)
-    for _ in range(calibration_samples(cfg) + identification_samples(cfg) + 10):
+    for _ in range(calibration_samples(cfg) + identification_plan(cfg).n_samples + 10):
         meas = plant.measure()
         est = estimator.step(meas)
         cmd = controller.step(meas, est, reference)
@@ -198,14 +271,15 @@ def test_the_held_step_on_the_real_motor_needs_the_identified_bridge(identify):
     The 30 -> 50 mm step against a 20 N spring, held 1.9 s, on the real motor. Without the
     fit the drive's bridge model is 0.2 V per leg short: at the stall that reads as a speed
     of about 30 mm/s (the error on the q axis over K_m), and the angle is lost within a
-    pole period; with it, the lock holds and the glider ends within 1 mm.
+    pole period; with it (and the turn that takes out the current sensors' gain error), the
+    lock holds and the glider ends within the issue's 0.3 mm.
     """
     over = None if identify else {'startup': {'bridge_identification': 0.0}}
     cfg = load_scenario(resolve_scenario('l_hold_load'), over, profile='real_motor')
     tr = run_in_process(cfg)
     lost = bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
     if identify:
-        assert not lost and abs(tr['x_true'][-1] - 0.05) <= 1e-3
+        assert not lost and abs(tr['x_true'][-1] - 0.05) <= 0.3e-3
     else:
         assert lost
 

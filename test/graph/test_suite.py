@@ -151,16 +151,18 @@ def test_microstepping_runs_through_the_same_nodes(tmp_path, domain_id):
 
 def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, domain_id):
     """
-    Issue 8: the real-motor start (offset calibration, d-axis staircase, the bridge fitted
-    in the estimator node) and a field hold that begins (0.2 s into the run) and ends (at
-    0.25 s, the next step), told to the estimator by ~/hold before the sample is answered:
-    the in-process trajectory to 1e-12.
+    Issue 8: the real-motor start (offset calibration, d-axis staircase and its turn, shortened
+    here to 0.2 s, the bridge and the sensors' gains fitted in the estimator node) and a
+    field hold that begins (0.2 s into the run) and ends (at 0.25 s, the next step), told to
+    the estimator by ~/hold before the sample is answered: the in-process trajectory to 1e-12.
     """
     cfg = load_scenario(resolve_scenario('l_hold_load'), {
         'run': {'duration': 0.27},
-        'reference': {'kind': 'multi_step', 'positions': [0.03, 0.05], 'period': 0.25}},
+        'reference': {'kind': 'multi_step', 'positions': [0.03, 0.05], 'period': 0.25},
+        'startup': {'bridge_identification_turn_time': 0.2}},
         'real_motor')
     assert cfg.startup.bridge_identification > 0 and cfg.controller.field_hold.enabled
+    assert cfg.startup.bridge_identification_turn > 0
     summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
     assert summary['completed'], summary['stop_reason']
     graph = read_trace(tmp_path / 'bag')

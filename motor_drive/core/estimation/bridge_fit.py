@@ -12,6 +12,13 @@ on the settled second half of each step (L/R = 0.23 ms on the ETEL motor, steps 
 Persson's EKF could in principle learn both as states, but its measurement covariance
 (R2 = 100 A^2, (6.24)) makes each sample nearly worthless: a bridge state moved 0.05 of 0.2 V
 in 0.2 s. The least-squares fit has the same data and no such prior.
+
+With the staircase's turn (``control.identification``), the d-axis voltage over the turn
+also gives the winding as the current sensors see it, u + U s(i) = T i_measured with T a
+symmetric 2 x 2 "resistance" (R G^-1 for sensor gains G): ``fit_gains``. A symmetric
+winding makes T R times the identity, so T / R is the sensors' gain error, which the drive
+then takes out of every reading (``current_offsets``). Only the d part of the voltage is
+used: the turn moves the rotor, whose EMF is on the q axis.
 """
 
 import math
@@ -19,9 +26,10 @@ import math
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from motor_drive.core.control.identification import IdentificationPlan
 from motor_drive.core.inverter import inverter_voltage_error, phase_currents
 
-__all__ = ['BridgeFit', 'fit_bridge', 'fit_linear']
+__all__ = ['BridgeFit', 'fit_bridge', 'fit_gains', 'fit_linear']
 
 
 def fit_linear(i_ab: np.ndarray, u_ab: np.ndarray, theta: float, fade: float,
@@ -60,33 +68,98 @@ def fit_bridge(i_ab: np.ndarray, u_ab: np.ndarray, theta: float, phases: int,
     return R, U, fade, res
 
 
-class BridgeFit:
-    """The staircase's samples (``n_levels`` equal steps in ``n_samples``), fitted at the end."""
+def fit_gains(i_ab: np.ndarray, u_ab: np.ndarray, age: np.ndarray, weight: np.ndarray,
+              fade: float, phases: int) -> tuple:
+    """
+    Return (T ohm, U V per leg): the symmetric 2 x 2 T of u = T i - U s(i) at age 0, fitted
+    by weighted least squares to the d parts (along each measured current) of rows
+    ``i_ab``, ``u_ab`` (the staircase's step means and the turn's samples) of ``age``
+    (the copper's heat since, in turns' worth: R rises with it) and ``weight`` (samples
+    per row).
 
-    def __init__(self, n_levels: int, n_samples: int, phases: int) -> None:
-        self.n_levels, self.n_samples = n_levels, n_samples
+    The turn goes out over a quarter turn or more and back: d^T T d = (T_aa + T_bb)/2 +
+    (T_aa - T_bb)/2 cos 2 phi + T_ab sin 2 phi needs three angles of 2 phi. At the turn's
+    one current the bridge's loss U s is a constant like R i, so the staircase's steps keep
+    the two apart here as in ``fit_linear`` (a bridge 0.04 V per leg off is 0.25 % of R at
+    4 A). A winding that heats during the turn (4 A for 0.5 s warms the ETEL coil by 1 K,
+    R by 0.4 %) adds R's drift, linear in the heat (the coil's thermal time constant is
+    minutes): a last column, zero at age 0, so that T is the winding's as the drive goes
+    on. Out and back, the angle is even about the middle of the turn and the drift odd:
+    the two do not mix.
+    """
+    s = np.array([inverter_voltage_error(phase_currents(a, b, phases), 1.0, fade)
+                  for a, b in i_ab])
+    size = np.linalg.norm(i_ab, axis=1)
+    d = i_ab / size[:, None]
+    A = np.column_stack([d[:, 0] * i_ab[:, 0], d[:, 0] * i_ab[:, 1] + d[:, 1] * i_ab[:, 0],
+                         d[:, 1] * i_ab[:, 1], -np.sum(d * s, axis=1), -age * size])
+    w = np.sqrt(weight)[:, None]
+    y = np.sum(d * u_ab, axis=1)
+    (t_aa, t_ab, t_bb, U, _), *_ = np.linalg.lstsq(A * w, y * w[:, 0], rcond=None)
+    return np.array([[t_aa, t_ab], [t_ab, t_bb]]), float(U)
+
+
+class BridgeFit:
+    """
+    The staircase's samples (the plan's levels in equal steps), fitted at its end; then the
+    turn's samples, from which ``correction`` is fitted at the end of the turn.
+    """
+
+    def __init__(self, plan: IdentificationPlan, phases: int) -> None:
+        self.plan = plan
+        self.n_levels = len(plan.levels)
         self.phases = phases
         self.count = 0
-        self._i = np.zeros((n_levels, 2))
-        self._u = np.zeros((n_levels, 2))
-        self._n = np.zeros(n_levels)
-        self.result = None          # (R, U, fade, residual) once fitted
+        self._i = np.zeros((self.n_levels, 2))
+        self._u = np.zeros((self.n_levels, 2))
+        self._n = np.zeros(self.n_levels)
+        self._turn = np.zeros((plan.sweep_samples, 4))
+        # the copper's heat so far, in A^2 samples (R rises with it), per row
+        self._heat = 0.0
+        self._step_heat = np.zeros(self.n_levels)
+        self._turn_heat = np.zeros(plan.sweep_samples)
+        self.result = None          # (R, U, fade, residual) once fitted (R: the turn's)
+        # T / ((T_aa + T_bb)/2) once the turn is fitted: i = correction @ i_measured takes
+        # the sensors' gain error out (their mean gain is R's, which the EKF estimates)
+        self.correction = None
 
     @property
     def collecting(self) -> bool:
-        return self.count < self.n_samples
+        return self.count < self.plan.n_samples
 
     def add(self, i_ab: tuple, u_ab: tuple, theta: float) -> None:
         """
-        One staircase sample: its measured currents, the voltage commanded over it and the
-        staircase's d-axis angle (rad).
+        One identification sample: its measured currents, the voltage commanded over it and
+        the staircase's d-axis angle where it began (rad).
         """
-        j, within = divmod(self.count * self.n_levels, self.n_samples)
-        if 2 * within >= self.n_samples:           # the settled second half of the step
-            self._i[j] += i_ab
-            self._u[j] += u_ab
-            self._n[j] += 1
+        n = self.plan.staircase_samples
+        self._heat += i_ab[0] ** 2 + i_ab[1] ** 2
+        if self.count < n:
+            j, within = divmod(self.count * self.n_levels, n)
+            if 2 * within >= n:                    # the settled second half of the step
+                self._i[j] += i_ab
+                self._u[j] += u_ab
+                self._n[j] += 1
+                self._step_heat[j] += self._heat
+        else:
+            self._turn[self.count - n] = (*i_ab, *u_ab)
+            self._turn_heat[self.count - n] = self._heat
         self.count += 1
-        if not self.collecting:
-            n = self._n[:, None]
-            self.result = fit_bridge(self._i / n, self._u / n, theta, self.phases)
+        if self.count == n:
+            m = self._n[:, None]
+            self.result = fit_bridge(self._i / m, self._u / m, theta, self.phases)
+        if self.count == self.plan.n_samples and self.plan.sweep_samples:
+            self._fit_turn()
+
+    def _fit_turn(self) -> None:
+        """Fit the steps and the turn together; the correction is T over its mean R."""
+        m = self._n
+        heat = np.concatenate([self._step_heat / m, self._turn_heat])
+        age = (heat - self._heat) / (self._heat - self._turn_heat[0])
+        T, U = fit_gains(np.vstack([self._i / m[:, None], self._turn[:, :2]]),
+                         np.vstack([self._u / m[:, None], self._turn[:, 2:]]),
+                         age, np.concatenate([m, np.ones(self.plan.sweep_samples)]),
+                         self.result[2], self.phases)
+        R = 0.5 * np.trace(T)
+        self.correction = T / R
+        self.result = (float(R), U, *self.result[2:])       # of the corrected currents
