@@ -26,6 +26,11 @@ motor_drive_sweep: the thesis's multi-run experiments.
               more resistive motor), each run with the monitor watching but never tripping;
               its verdicts against the truth: false alarms in runs that end in correct
               motion, losses beyond 90 deg el not declared within 20 ms.
+  holding     issue 8: the held step of l_hold_load (30 -> 50 mm, held 1.9 s with the load
+              feed-forward and the field hold) against loads up to the force limit (47 N
+              at 4 A): springs of 20 and 40 N at the target, payloads of +-20 and +-40 N,
+              the force table with friction, dry friction alone; the static error at the
+              end (issue: <= 0.3 mm) and the lock.
   efficiency  Persson §7.6.6 (H6): the HSM into a short-circuited DC motor at 500 and
               1000 rpm, the commutation angle psi from -90 to +50 deg el; the powers of
               (7.16)-(7.21) and the efficiency, beside the closed-form steady state of the
@@ -455,6 +460,59 @@ def sweep_low_speed(args) -> dict:
     return {'runs': rows, 'lowest_rpm': lowest, 'thesis': '30-40 rpm'}
 
 
+# l_hold_load's step against each load, none at power-on (the start-up runs unloaded, as a
+# drive's does): springs from the start (30 mm) that push F at the 50 mm target, a payload
+# put on over 50 ms as the step begins (+: against the step), the force table with dry
+# friction, dry friction alone
+HOLDING_LOADS = {
+    'no load': {},
+    'spring +20 N': {'spring_k': 1000.0},
+    'spring +40 N': {'spring_k': 2000.0},
+    'payload +20 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': 20.0,
+                       'step_level': 20.0},
+    'payload +40 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': 40.0,
+                       'step_level': 40.0},
+    'payload -20 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': -20.0,
+                       'step_level': -20.0},
+    'payload -40 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': -40.0,
+                       'step_level': -40.0},
+    'table 0/25/15/30 N + 3 N Coulomb': {
+        'table_position': [0.03, 0.04, 0.05, 0.06], 'table_force': [0.0, 25.0, 15.0, 30.0],
+        'coulomb': 3.0},
+    'Coulomb 10 N': {'coulomb': 10.0},
+}
+
+
+def holding_run(cfg) -> dict:
+    """The held step's error at the end and over its last second, against the truth."""
+    tr = run_in_process(cfg)
+    target = cfg.reference.positions[-1]
+    late = tr['t'] - tr['t'][0] >= cfg.run.duration - 1.0
+    err = np.abs(tr['x_true'] - target)
+    return {'final_error_mm': 1e3 * float(err[-1]),
+            'last_second_max_mm': 1e3 * float(err[late].max()),
+            'angle_error_max_deg_el': float(np.degrees(np.max(np.abs(
+                wrap_angle(tr['theta_hat'] - tr['theta_true']))))),
+            'lock_lost': bool(np.any(tr['status'] == 2) or not tr['enabled'][-1])}
+
+
+def sweep_holding(args) -> dict:
+    rows = []
+    for label, load in HOLDING_LOADS.items():
+        print(f'\r  {label:40s}', end='', file=sys.stderr, flush=True)
+        over = {'load': {'spring_k': 0.0, **load}}
+        cfg = load_scenario(resolve_scenario('l_hold_load'), over, profile=args.profile)
+        rows.append({'load': label, **holding_run(cfg)})
+    print(file=sys.stderr)
+    for r in rows:
+        print(f'{r["load"]:34s} final {r["final_error_mm"]:5.2f} mm, last 1 s max '
+              f'{r["last_second_max_mm"]:5.2f} mm, angle error max '
+              f'{r["angle_error_max_deg_el"]:5.1f} deg el{", LOCK LOST" if r["lock_lost"] else ""}')
+    worst = max(r['final_error_mm'] for r in rows)
+    print(f'largest static error: {worst:.2f} mm (issue 8: <= 0.3 mm; thesis L-E3: 1 and 4 mm)')
+    return {'runs': rows, 'largest_final_error_mm': worst}
+
+
 def sweep_hsm_startup(args) -> dict:
     from motor_drive.core.metrics import summarise_speed
     cfg = load_scenario(resolve_scenario('h1'), {'startup': {
@@ -629,6 +687,7 @@ def main(argv=None) -> int:
     hs.add_argument('--estimate', choices=('table', 'atan'), default='table',
                     help='S-HSM2 look-up (default) or S-HSM1 atan2')
     sub.add_parser('lock-monitor', help='the lock monitor\'s verdicts against the truth')
+    sub.add_parser('holding', help='the held step against loads up to the force limit')
     ef = sub.add_parser('efficiency', help='H6: efficiency against the commutation angle')
     ef.add_argument('--psi', type=float, nargs='+', default=list(range(-90, 51, 10)),
                     help='commutation angles (deg el)')
@@ -642,7 +701,7 @@ def main(argv=None) -> int:
                'startup': sweep_startup, 'motors': sweep_motors,
                'hsm-startup': sweep_hsm_startup, 'table-7-3': sweep_table_7_3,
                'low-speed': sweep_low_speed, 'efficiency': sweep_efficiency,
-               'lock-monitor': sweep_lock_monitor}[args.sweep](args)
+               'lock-monitor': sweep_lock_monitor, 'holding': sweep_holding}[args.sweep](args)
     except ConfigError as exc:
         print(f'motor_drive_sweep: {exc}', file=sys.stderr)
         return 2
