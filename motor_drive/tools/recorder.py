@@ -225,12 +225,17 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     finally:
         if spinner is not None:
             spinner.stop()
-        if procs is not None:
-            procs.stop()
         writer.close()
+        # leave the graph before the nodes do. A participant that sees remote endpoints go
+        # while it destroys its own can deadlock in Fast DDS 3.2 (eProsima/Fast-DDS#6502):
+        # the receive thread holds the PDP mutex and waits for the event thread, which waits
+        # for that mutex. Seen once: the recorder hung in destroy_node while the nodes shut
+        # down. The nodes are stopped after, with SIGKILL behind their grace.
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+        if procs is not None:
+            procs.stop()
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, previous_int)
         if progress:
