@@ -149,6 +149,7 @@ def test_microstepping_runs_through_the_same_nodes(tmp_path, domain_id):
                                    err_msg=name)
 
 
+@pytest.mark.long         # 1-3 min: 7400 samples through the graph
 def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, domain_id):
     """
     Issue 8: the real-motor start (offset calibration, d-axis staircase and its turn, shortened
