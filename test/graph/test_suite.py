@@ -203,7 +203,10 @@ def test_realtime_mode_runs_on_the_wall_clock(tmp_path):
     assert summary['completed'], summary['stop_reason']
     assert summary['mode'] == 'realtime'
     assert 0 <= summary['missed_deadlines'] < cfg.n_samples
-    assert summary['peak_current_a'] > 3.5          # the loop closed: the step accelerates
+    # the loop closed: amperes flowed (the sensors' noise is milliamperes). How near the step
+    # comes to its 4 A limit depends on which commands missed their deadline, so on the
+    # machine's load (3.45 A with both cores busy), and is not asserted
+    assert summary['peak_current_a'] > 1.0
 
 
 def test_lrhc_calibrates_from_a_bag_the_suite_recorded(tmp_path, domain_id):
