@@ -50,6 +50,7 @@
       static: 0.0
       stribeck_v: 0.05
       negative_factor: 1.0
+      stiction: false
       step_time: -1.0
       step_peak: 0.0
       step_level: 0.0
@@ -121,6 +122,7 @@
         speed: 0.005
         current: 1.5
         position_std: 2.0e-05
+        friction: 0.0
       microstep:
         enabled: false
         below: 40.0

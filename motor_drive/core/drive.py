@@ -285,7 +285,8 @@ class DriveController:
         self.offsets = CurrentOffsets(calibration_samples)
         self.staircase = DAxisStaircase(identification)
         self.cfg = cfg
-        self.hold = FieldHold(cfg.field_hold, T_s) if cfg.field_hold.enabled else None
+        self.hold = (FieldHold(cfg.field_hold, T_s, model.force_constant)
+                     if cfg.field_hold.enabled else None)
         self.microstep = (Microstepper(cfg.microstep, model.p, T_s) if cfg.microstep.enabled
                           else None)
         if cfg.design == 'pi_speed':      # Persson §7.5: the reference is a speed

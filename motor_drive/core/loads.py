@@ -32,6 +32,9 @@ class LoadConfig:
     30-80 mm: spring_F0 = 7 N, spring_k = 200 N/m, spring_x0 = 0.03 m (digest's law).
     The tanh lets the integrator see a smooth force: below v_eps the axis creeps instead of
     sticking; keep static / (v_eps J) well inside RK4's stable step (2.8 per substep).
+    With ``stiction`` the plant sticks there instead (Karnopp, ASME J. Dyn. Sys. Meas.
+    Control 107, 1985): an axis slower than v_eps, or one whose speed changed sign, stops
+    and stays while the other forces on it stay within the breakaway friction.
     """
 
     constant: float = dataclasses.field(default=0.0, metadata=spec('N', ge=-1e4, le=1e4))
@@ -52,6 +55,8 @@ class LoadConfig:
         'm/s or rad/s', gt=0.0, le=100.0, doc='speed over which static falls to coulomb'))
     negative_factor: float = dataclasses.field(default=1.0, metadata=spec(
         '', ge=0.0, le=10.0, doc='dry friction moving towards -x, relative to +x'))
+    stiction: bool = dataclasses.field(default=False, metadata=spec(
+        doc='the axis sticks below coulomb_v_eps (Karnopp) instead of creeping'))
     # Persson §7.6.3 (H3): at 0.087 s the DC motor's load rises to a 0.45 N m peak in
     # < 0.5 ms, then settles just below 0.3 N m; modelled as a linear rise to step_peak over
     # step_rise, then an exponential approach to step_level with time constant step_decay
@@ -115,6 +120,11 @@ class LoadConfig:
             return fs[-1]
         w = (x_p - xs[j - 1]) / (xs[j] - xs[j - 1])
         return fs[j - 1] + w * (fs[j] - fs[j - 1])
+
+    def breakaway(self, push: float) -> float:
+        """The dry friction that holds an axis at rest against ``push`` (N or N m)."""
+        level = self.static or self.coulomb
+        return level * self.negative_factor if push < 0.0 else level
 
     def dry_friction(self, v_p: float) -> float:
         """The Coulomb + static part at speed v_p (N or N m, opposing the motion)."""

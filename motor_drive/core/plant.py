@@ -112,6 +112,7 @@ class SimulatedPlant:
             model.set_resistance(self.thermal.R)      # the winding starts at T_initial
         self._inverter_drop = instance.inverter_drop(inverter.u_dc, inverter.T_s)
         self._ripple = instance.ripple_amplitude > 0.0
+        self._sticks = load.stiction and bool(load.coulomb or load.static)
         self.x = [0.0, 0.0, 0.0, float(x0)]
         # encoder readings of the last samples, for a speed from counts (as the drive's
         # encoder interface has it, never the true speed; issue 8)
@@ -192,6 +193,21 @@ class SimulatedPlant:
             return self.force(x_p, v_p) + transient
         return force
 
+    def _stick(self, before: list, after: list, u_ab: tuple, force) -> list:
+        """
+        Karnopp's stick (``load.stiction``): an axis that slowed below coulomb_v_eps or
+        reversed within the substep stays where it was, at rest, while the other forces on
+        it (the motor's, the load's without the dry friction, which is 0 at rest) stay
+        within the breakaway friction.
+        """
+        v0, v1 = before[2], after[2]
+        if v0 * v1 > 0.0 and abs(v1) >= self.load.coulomb_v_eps:
+            return after
+        rest = [after[0], after[1], 0.0, before[3]]
+        push = self.model.derivatives(rest, u_ab, force(before[3], 0.0))[2] \
+            * self.model.params.inertia
+        return rest if abs(push) <= self.load.breakaway(push) else after
+
     def apply(self, u_ab: tuple, enabled: bool) -> None:
         """Take the command of sample k; a disabled or non-finite command applies zero."""
         ok = enabled and all(math.isfinite(u) for u in u_ab)
@@ -222,7 +238,10 @@ class SimulatedPlant:
                                            self._inverter_drop,
                                            self.instance.dead_time_current)
                 u = (u[0] + e[0], u[1] + e[1])
-            x = rk4_step(self.model, x, u, force, h)
+            moved = rk4_step(self.model, x, u, force, h)
+            if self._sticks:
+                moved = self._stick(x, moved, u, force)
+            x = moved
             self.model.clamp(x)
         if self.thermal is not None:
             self.thermal.advance(self.model.terminal_currents(x), inv.T_s)

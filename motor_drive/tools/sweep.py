@@ -460,26 +460,31 @@ def sweep_low_speed(args) -> dict:
     return {'runs': rows, 'lowest_rpm': lowest, 'thesis': '30-40 rpm'}
 
 
+def _payload(force: float) -> dict:
+    """A payload put on over 50 ms as the step begins."""
+    return {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': force, 'step_level': force}
+
+
+TABLE_LOAD = {'table_position': [0.03, 0.04, 0.05, 0.06],
+              'table_force': [0.0, 25.0, 15.0, 30.0]}
 # l_hold_load's step against each load, none at power-on (the start-up runs unloaded, as a
 # drive's does): springs from the start (30 mm) that push F at the 50 mm target, a payload
 # put on over 50 ms as the step begins (+: against the step), the force table with dry
-# friction, dry friction alone
+# friction, dry friction alone. Dry friction two ways: the plant's tanh law, which creeps
+# under any push, and Karnopp's stick (load.stiction) with the friction told to the hold
+# (field_hold.friction)
 HOLDING_LOADS = {
     'no load': {},
     'spring +20 N': {'spring_k': 1000.0},
     'spring +40 N': {'spring_k': 2000.0},
-    'payload +20 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': 20.0,
-                       'step_level': 20.0},
-    'payload +40 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': 40.0,
-                       'step_level': 40.0},
-    'payload -20 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': -20.0,
-                       'step_level': -20.0},
-    'payload -40 N': {'step_time': 0.0, 'step_rise': 0.05, 'step_peak': -40.0,
-                       'step_level': -40.0},
-    'table 0/25/15/30 N + 3 N Coulomb': {
-        'table_position': [0.03, 0.04, 0.05, 0.06], 'table_force': [0.0, 25.0, 15.0, 30.0],
-        'coulomb': 3.0},
+    'payload +20 N': _payload(20.0),
+    'payload +40 N': _payload(40.0),
+    'payload -20 N': _payload(-20.0),
+    'payload -40 N': _payload(-40.0),
+    'table 0/25/15/30 N + 3 N Coulomb': {**TABLE_LOAD, 'coulomb': 3.0},
+    'the same, sticking, hold told 3 N': {**TABLE_LOAD, 'coulomb': 3.0, 'stiction': True},
     'Coulomb 10 N': {'coulomb': 10.0},
+    'Coulomb 10 N, sticking, hold told 10 N': {'coulomb': 10.0, 'stiction': True},
 }
 
 
@@ -501,6 +506,8 @@ def sweep_holding(args) -> dict:
     for label, load in HOLDING_LOADS.items():
         print(f'\r  {label:40s}', end='', file=sys.stderr, flush=True)
         over = {'load': {'spring_k': 0.0, **load}}
+        if load.get('stiction'):
+            over['controller'] = {'field_hold': {'friction': load['coulomb']}}
         cfg = load_scenario(resolve_scenario('l_hold_load'), over, profile=args.profile)
         rows.append({'load': label, **holding_run(cfg)})
     print(file=sys.stderr)

@@ -22,7 +22,7 @@ HOLD = {'field_hold.enabled': True}
 def test_the_hold_begins_once_settled_and_ends_when_the_reference_moves():
     """The state machine alone: settle_time of settled samples, then frozen; a new r ends it."""
     T_s = 1e-4
-    hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s), T_s)
+    hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s), T_s, 11.73)
     events = [hold.step(0.05, 0.05 + 0.5e-4, 1e-3, 0.3, 1.2) for _ in range(11)]
     assert events == [''] * 10 + ['enter']
     assert hold.active and (hold.position, hold.theta, hold.i_q_ref) == (0.05 + 0.5e-4, 0.3, 1.2)
@@ -76,3 +76,31 @@ def test_the_hold_keeps_the_glider_where_the_estimate_would_creep(hold):
     assert not np.any(tr['status'] == 2)
     error = abs(tr['x_true'][-1] - 0.05)
     assert (error <= 0.3e-3) == hold
+
+
+def test_the_held_force_leaves_out_the_friction_against_the_last_motion():
+    """The state machine: the frozen force current is the loop's less friction / (3/2 K_m)."""
+    T_s, k_f = 1e-4, 11.73
+    for v in (0.2, -0.2):
+        hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s, friction=5.865),
+                         T_s, k_f)
+        hold.step(0.05, 0.04, v, 0.3, 1.2)                  # moving: the friction opposes v
+        while hold.step(0.05, 0.05, 1e-3, 0.3, 1.2) != 'enter':
+            pass
+        assert hold.i_q_ref == pytest.approx(1.2 - math.copysign(0.5, v), abs=1e-12)
+
+
+@pytest.mark.parametrize('told', [False, True])
+def test_against_sticking_friction_the_hold_pushes_only_the_load(told):
+    """
+    The 30 -> 50 mm step against 10 N of dry friction that sticks (load.stiction). The EKF
+    has no dry friction, so its load estimate carries the friction while the glider moves,
+    and the hold froze that push: the glider slid on 0.4 mm before it stuck. Told the
+    friction, the hold leaves it out, and the glider stops within the issue's 0.3 mm.
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'), {
+        'run': {'duration': 0.8}, 'load': {'spring_k': 0.0, 'coulomb': 10.0, 'stiction': True},
+        'controller': {'field_hold.friction': 10.0 if told else 0.0}})
+    tr = run_in_process(cfg)
+    assert not np.any(tr['status'] == 2)
+    assert (abs(tr['x_true'][-1] - 0.05) <= 0.3e-3) == told

@@ -250,3 +250,45 @@ def test_measurement_noise_and_quantisation(etel, rng):
     np.testing.assert_allclose(samples.std(axis=0), 0.05, rtol=0.06)   # 5 sigma, N=4000
     lsb = sensor.lsb
     np.testing.assert_allclose(samples / lsb, np.round(samples / lsb), atol=1e-9)
+
+
+def _coast(mp, load, v0, seconds):
+    """A glider with no EMF coupling coasting from v0 under ``load``; x after each sample."""
+    plant = _plant(mp, load=load)
+    plant.x = [0.0, 0.0, v0, 0.05]
+    xs = []
+    for _ in range(round(seconds / InverterConfig().T_s)):
+        plant.apply((0.0, 0.0), True)
+        plant.advance()
+        xs.append(plant.x[3])
+    return np.array(xs)
+
+
+def test_a_sticking_glider_stops_where_the_friction_work_says_and_stays(etel):
+    """
+    Karnopp's stick (load.stiction): pushed with 5 N against 10 N of dry friction, a glider
+    launched at 0.2 m/s stops after m v0^2 / (2 (F_c - F)), the distance in which the net
+    friction takes its kinetic energy, and stays; the tanh law alone creeps on under the push
+    at the speed where its friction balances it (10 tanh(v / 1 mm/s) = 5 N: 0.55 mm/s).
+    """
+    mp = etel.scaled(K_m=1e-9, K_f=1e-9)
+    v0, push, coulomb = 0.2, 5.0, 10.0
+    stop = mp.m * v0 ** 2 / (2 * (coulomb - push))
+    sticking = LoadConfig(constant=-push, coulomb=coulomb, stiction=True)
+    x = _coast(mp, sticking, v0, 1.0) - 0.05
+    assert abs(x[-1] - stop) < 1e-3 * stop
+    assert x[round(0.1 / InverterConfig().T_s)] == x[-1]   # at rest from 0.1 s on, to the bit
+    creeping = _coast(mp, dataclasses.replace(sticking, stiction=False), v0, 1.0) - 0.05
+    creep = math.atanh(push / coulomb) * sticking.coulomb_v_eps           # m/s
+    t_stop = mp.m * v0 / (coulomb - push)
+    np.testing.assert_allclose(creeping[-1] - stop, creep * (1.0 - t_stop), rtol=0.05)
+
+
+def test_a_glider_at_rest_breaks_away_only_above_the_static_friction(etel):
+    """Static friction 12 N, sliding 10 N: a push of 11.9 N leaves it at rest, 12.1 N starts it."""
+    mp = etel.scaled(K_m=1e-9)
+    load = LoadConfig(coulomb=10.0, static=12.0, stiction=True)
+    held = _coast(mp, dataclasses.replace(load, constant=-11.9), 0.0, 0.1)
+    assert np.all(held == 0.05)
+    moved = _coast(mp, dataclasses.replace(load, constant=-12.1), 0.0, 0.1)
+    assert moved[-1] - moved[-2] > load.coulomb_v_eps * InverterConfig().T_s   # sliding on

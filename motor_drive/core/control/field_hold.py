@@ -10,6 +10,13 @@ the current vector is frozen in the stator frame with a d-axis current added: th
 sits in the field's well (stiffness 3/2 K_m p i_d, 3.5 kN/m at 1.5 A), where it is, whatever
 the estimate does; and the estimator is told that it is held there (``DriveEstimator.hold``).
 The hold ends when the reference moves.
+
+The held force is the loop's, load feed-forward included. The EKF has no dry friction
+(Persson (6.21): viscous only), so while the glider moves its load estimate carries the
+friction against the motion, and the feed-forward pushes it: friction compensation. At rest
+dry friction only resists; pushing it on would keep the glider sliding (a push equal to the
+sliding friction leaves the speed as it is). So a known ``friction`` is taken out of the
+frozen force, in the direction of the last motion.
 """
 
 import dataclasses
@@ -37,6 +44,9 @@ class FieldHoldConfig:
         doc='d-axis locking current added to the held force current'))
     position_std: float = dataclasses.field(default=2e-5, metadata=spec(
         'm', gt=0.0, le=1.0, doc='how well the estimator is told the held position'))
+    friction: float = dataclasses.field(default=0.0, metadata=spec(
+        'N or N m', ge=0.0, le=1e4,
+        doc='the axis\'s dry friction, left out of the held force (it only resists at rest)'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -50,9 +60,11 @@ class FieldHold:
     else ''; while ``active``, ``theta``, ``i_d_ref`` and ``i_q_ref`` are the frozen vector.
     """
 
-    def __init__(self, cfg: FieldHoldConfig, T_s: float) -> None:
+    def __init__(self, cfg: FieldHoldConfig, T_s: float, force_constant: float) -> None:
         self.cfg = cfg
         self.n_settle = max(1, round(cfg.settle_time / T_s))
+        self.friction_current = cfg.friction / force_constant
+        self.direction = 0.0        # sign of the last estimated motion faster than cfg.speed
         self.reset()
 
     def reset(self) -> None:
@@ -71,6 +83,8 @@ class FieldHold:
             self.x_ref = x_ref
             return 'leave'
         c = self.cfg
+        if abs(v_p) >= c.speed:
+            self.direction = math.copysign(1.0, v_p)
         settled = x_ref == self.x_ref and abs(x_ref - x_p) < c.window and abs(v_p) < c.speed
         self.count = self.count + 1 if settled else 0
         self.x_ref = x_ref
@@ -79,5 +93,6 @@ class FieldHold:
         # the force current that balances the load where the glider is now, plus the lock
         self.active = True
         self.position, self.theta = x_p, theta
-        self.i_d_ref, self.i_q_ref = c.current, i_q
+        self.i_d_ref = c.current
+        self.i_q_ref = i_q - self.direction * self.friction_current
         return 'enter'
