@@ -239,9 +239,7 @@ class SimulatedPlant:
                                            self.instance.dead_time_current)
                 u = (u[0] + e[0], u[1] + e[1])
             moved = rk4_step(self.model, x, u, force, h)
-            if self._sticks:
-                moved = self._stick(x, moved, u, force)
-            x = moved
+            x = self._stick(x, moved, u, force) if self._sticks else moved
             self.model.clamp(x)
         if self.thermal is not None:
             self.thermal.advance(self.model.terminal_currents(x), inv.T_s)
