@@ -127,9 +127,24 @@ def plot(trace, path, title: str, motor=None, speed: bool = False,
 
 
 def write_report(trace, out_dir, cfg, extra: dict = None, make_plot: bool = True) -> dict:
-    """Write summary.json (and plot.png) to ``out_dir``; return the summary."""
+    """
+    Write summary.json (and plot.png) to ``out_dir``; return the summary. A run that
+    stopped before its second sample has no metrics: its summary says why it stopped.
+    """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    metrics = _metrics(trace, cfg) if trace.n > 1 else {'samples': trace.n}
+    summary = {'scenario': cfg.run.name, 'description': cfg.run.description,
+               **metrics, **(extra or {})}
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
+    if make_plot and trace.n > 1:
+        plot(trace, out / 'plot.png', f'{cfg.run.name}: {cfg.run.description}', cfg.motor,
+             cfg.controller.design == 'pi_speed', cfg.controller.design == 'pid_position')
+    return summary
+
+
+def _metrics(trace, cfg) -> dict:
+    """The metrics of the run's controller design."""
     design = cfg.controller.design
     if design == 'pi_speed':
         metrics = summarise_speed(trace, cfg.motor.phases, cfg.load.step_time)
@@ -142,10 +157,4 @@ def write_report(trace, out_dir, cfg, extra: dict = None, make_plot: bool = True
                     'final_speed_error_rpm', 'speed_ripple_rpm'):
             metrics.pop(key)
         metrics.update(sewing_summary(trace))
-    summary = {'scenario': cfg.run.name, 'description': cfg.run.description,
-               **metrics, **(extra or {})}
-    (out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
-    if make_plot and trace.n > 1:
-        plot(trace, out / 'plot.png', f'{cfg.run.name}: {cfg.run.description}', cfg.motor,
-             cfg.controller.design == 'pi_speed', cfg.controller.design == 'pid_position')
-    return summary
+    return metrics

@@ -198,10 +198,6 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
              'graph_samples_per_s': result['samples_per_s'], 'bag': str(bag),
              'bag_messages': result['messages'], 'mode': mode, 'composed': composed,
              'ros_domain_id': int(env['ROS_DOMAIN_ID'])}
-    if trace.n == 0:
-        import json
-        (out / 'summary.json').write_text(json.dumps(extra, indent=2) + '\n')
-        return extra
     return write_report(trace, out, cfg, extra, make_plot)
 
 

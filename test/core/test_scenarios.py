@@ -100,3 +100,20 @@ def test_wrong_start_angle_is_declared_not_hidden():
     lost = np.flatnonzero(trace['status'] == 2)
     assert (trace['enabled'][lost[0]:] == 0).all()       # latched off from the first loss
     assert (trace['u_cmd'][lost[0]:] == 0).all()
+
+
+@pytest.mark.parametrize('name', ['l_e2', 'h1'])
+def test_a_run_stopped_after_one_sample_reports_why(name, tmp_path):
+    """
+    A graph run stopped by a fault after its first sample (issue 7: the paused estimator)
+    crashed the report on a zero-size reduction: the summary gives the reason instead.
+    """
+    from motor_drive.tools.report import write_report
+    cfg = load_scenario(resolve_scenario(name))
+    cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run,
+                                                           duration=cfg.inverter.T_s))
+    trace = run_in_process(cfg)
+    assert trace.n == 1
+    s = write_report(trace, tmp_path, cfg, {'stop_reason': 'no estimator_state k=1'})
+    assert (s['samples'], s['stop_reason']) == (1, 'no estimator_state k=1')
+    assert (tmp_path / 'summary.json').exists() and not (tmp_path / 'plot.png').exists()
