@@ -23,6 +23,7 @@ setup(
         ('share/' + package_name + '/config/profiles',
          glob.glob('config/profiles/*.yaml') + glob.glob('config/profiles/*.csv')),
         ('share/' + package_name + '/config/lrhc', glob.glob('config/lrhc/*.yaml')),
+        ('share/' + package_name + '/config/fastdds', glob.glob('config/fastdds/*.xml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -12,9 +12,12 @@ from motor_drive.core.inverter import CurrentSensorConfig
 from motor_drive.core.motors import motor_params
 from motor_drive.core.motors.hybrid_stepper import HybridStepperParams
 from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
+from motor_drive.nodes.dds import dds_defaults
 
-# Loopback-only discovery for every process a test starts (ROS_SETUP.md, mandatory here).
+# Loopback-only discovery for every process a test starts (ROS_SETUP.md, mandatory here),
+# and the suite's other DDS defaults (motor_drive.nodes.dds).
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+dds_defaults(os.environ)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'

@@ -2,7 +2,6 @@
 
 import difflib
 import math
-import os
 import signal
 import sys
 import time
@@ -18,17 +17,13 @@ RCLError = rclpy_implementation.RCLError
 
 from motor_drive.core.errors import ConfigError
 
+from motor_drive.nodes.dds import check_environment
 from motor_drive.nodes.qos import STATUS
 
-__all__ = ['Diagnostics', 'run', 'check_environment', 'make_executor', 'publish_loop',
+__all__ = ['Diagnostics', 'run', 'make_executor', 'publish_loop',
            'refuse_unknown_parameters', 'unknown_parameters']
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
-
-
-def check_environment() -> None:
-    """Default to loopback-only discovery (ROS_SETUP.md); multi-host is an explicit override."""
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
 class Diagnostics:

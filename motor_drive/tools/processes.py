@@ -10,15 +10,16 @@ import subprocess
 import sys
 import time
 
+from motor_drive.nodes.dds import dds_defaults
+
 __all__ = ['ros_environment', 'start_process', 'start_node', 'stop']
 
 _PR_SET_PDEATHSIG = 1
 
 
 def ros_environment(domain_id=None) -> dict:
-    """Return the environment for a node process: loopback discovery, own domain id."""
-    env = dict(os.environ)
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    """Return the environment for a node process: the suite's DDS defaults, own domain id."""
+    env = dds_defaults(dict(os.environ))
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
     elif 'ROS_DOMAIN_ID' not in env:

@@ -17,6 +17,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from motor_drive.nodes.dds import check_environment
 from motor_drive.nodes.qos import AUTHORITY_QOS, LOCKSTEP, RESULT_QOS, STATUS
 from motor_drive.tools.bag import BagWriter, type_name
 
@@ -125,6 +126,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     # rclpy context installs no handler and it may have been inherited ignored
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+    check_environment()
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node('motor_drive_recorder', context=context)

@@ -23,6 +23,7 @@ from std_msgs.msg import Float64
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.nodes import conversions as conv
+from motor_drive.nodes.dds import check_environment
 from motor_drive.nodes.qos import RESULT_QOS, STATUS
 from motor_drive.tools.bag import BagWriter, type_name
 
@@ -48,6 +49,7 @@ class RobotStack:
 
     def __init__(self, domain_id: int, bag_path, procs=(), namespace: str = '',
                  joint: str = 'joint1', timeout: float = 120.0) -> None:
+        check_environment()
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node('robot_stack', context=self.context)

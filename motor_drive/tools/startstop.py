@@ -29,6 +29,7 @@ import time
 
 import yaml
 
+from motor_drive.nodes.dds import check_environment
 from motor_drive.nodes.graph import LAUNCH_NODES, uses_sim_time
 from motor_drive.tools.processes import ros_environment, stop
 
@@ -64,6 +65,7 @@ class Watcher:
         from diagnostic_msgs.msg import DiagnosticArray
         from motor_drive_msgs.msg import StandstillResult
         from motor_drive.nodes.qos import RESULT_QOS, STATUS
+        check_environment()
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node('motor_drive_startstop', context=self.context)

@@ -173,8 +173,7 @@ def run_suite(cfg: DriveConfig, out: pathlib.Path, domain_id=None, mode: str = '
     params = out / 'params.yaml'
     write_params(cfg, params, mode, realtime_rate)
     env = ros_environment(domain_id)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = env['ROS_AUTOMATIC_DISCOVERY_RANGE']
-    os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
+    os.environ.update(env)              # the recorder's context runs in this process
     bag = out / 'bag'
     if bag.exists():
         shutil.rmtree(bag)      # a re-run replaces the previous run in the same directory

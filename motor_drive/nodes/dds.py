@@ -1,0 +1,36 @@
+"""
+The DDS environment of every process of the suite (ROS_SETUP.md): discovery on loopback,
+its own domain id (set by the launcher), and user data over UDP loopback.
+
+Why not Fast DDS's shared memory (issue 7): its writers declare a reader's port dead when
+the reader has not taken from it for 1 s (SharedMemGlobal::Port::WatchTask; the timeout
+rmw_fastrtps fixes for ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) and regenerate the port.
+After a race in that regeneration, an estimator SIGSTOPped for 10 s received no
+measurement for the 110 s the run had left, while its own messages still went out and
+discovery kept it matched. The profile ``config/fastdds/user_data_over_udp.xml`` announces
+a UDP loopback locator only; the graph runs as fast as over shared memory (README).
+"""
+
+import os
+
+from motor_drive.core.config import config_dir
+
+__all__ = ['dds_defaults', 'check_environment', 'PROFILE']
+
+PROFILE = config_dir() / 'fastdds' / 'user_data_over_udp.xml'
+
+
+def dds_defaults(env):
+    """
+    Fill in the suite's defaults in the mapping ``env`` (an explicit value is kept: multi-host
+    use overrides the discovery range, and then no profile is imposed); return it.
+    """
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST':
+        env.setdefault('FASTDDS_DEFAULT_PROFILES_FILE', str(PROFILE))
+    return env
+
+
+def check_environment() -> None:
+    """Apply the defaults to this process, before its first rclpy context."""
+    dds_defaults(os.environ)
