@@ -33,6 +33,7 @@ HEARTBEAT_LOST = 0x8130         # CiA 301: life guard / heartbeat error
 FOLLOWING_ERROR = 0x8611        # CiA 402: following error
 FOLLOWING_WINDOW = {'rad': 2000, 'm': 10000}      # increments (0x6065)
 WATCH_PERIOD = 0.01             # s between the watchdog's looks
+STALL = 0.1                     # s: a look this much late means the process had stopped
 
 
 def emcy_code(reason: str) -> int:
@@ -85,8 +86,21 @@ class DriveDevice:
         self.host_seen[can_id - 0x700] = time.monotonic()
 
     def _watch(self) -> None:
-        """CiA 301 heartbeat consumer: the host silent for longer than 0x1016 -> fault."""
+        """
+        CiA 301 heartbeat consumer: the host silent for longer than 0x1016 -> fault.
+
+        Only time this process ran counts: after a stall of its own (a look later than
+        WATCH_PERIOD + STALL; a drive's firmware never stalls, a simulated drive's process
+        on a loaded machine does), the silence counts from the stall's end, so that the
+        beats the bus queued meanwhile are read before the host is judged (a busy soak
+        faulted the drive 0.1 s after its process had stalled 1.3 s).
+        """
+        last = awake_since = time.monotonic()
         while not self._stop.wait(WATCH_PERIOD):
+            now = time.monotonic()
+            if now - last > WATCH_PERIOD + STALL:
+                awake_since = now
+            last = now
             entry = self.node.sdo[0x1016][1].raw
             host, limit = entry >> 16 & 0x7F, (entry & 0xFFFF) / 1e3
             if not limit or not self.sm.output_enabled:
@@ -94,7 +108,7 @@ class DriveDevice:
             seen = self.host_seen.get(host)
             if seen is None:
                 continue            # CiA 301: the watch starts with the first heartbeat
-            silent = time.monotonic() - seen
+            silent = now - max(seen, awake_since)
             if silent > limit:
                 with self.lock:
                     self._drive_fault(HEARTBEAT_LOST, f'heartbeat of the host (node {host}) '

@@ -131,6 +131,30 @@ def test_a_paused_host_faults_the_drive_and_recover_brings_it_back(tmp_path, dom
         _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled again')
 
 
+def test_a_paused_drive_does_not_blame_the_host(tmp_path, domain_id):
+    """
+    A busy soak (5e809a9) faulted the drive with EMCY 8130h although the host's log shows
+    its heartbeat every 50 ms: the drive's process had stalled 1.3 s, and its watch looked
+    before it had read the beats queued on the bus. SIGSTOP the drive's process for 2 s
+    (its watch: 1 s; the host's patience raised to 10 s so that only the drive can judge):
+    after SIGCONT it reads the beats and stays enabled.
+    """
+    with can_chain(tmp_path, 'z_sinusoid', domain_id,
+                   bridge_args=('-p', 'host.drive_timeout:=10.0')) as procs, \
+            RobotStack(domain_id, None, procs) as robot:
+        robot.transition('configure')
+        robot.transition('activate')
+        _wait_state(robot, lambda s: s.state == 'OPERATION ENABLED', 'enabled')
+        os.kill(procs[1].pid, signal.SIGSTOP)
+        time.sleep(2.0)
+        os.kill(procs[1].pid, signal.SIGCONT)
+        # 300 bus cycles on: the drive's watch has looked many times (it faulted 0.1 s after
+        # the stall), and a faulted drive would still report, but never as enabled
+        seen = len(robot.joint_log)
+        robot.spin_until(lambda: len(robot.joint_log) >= seen + 300, '300 bus cycles')
+        assert _state(robot).state == 'OPERATION ENABLED'
+
+
 def test_a_killed_drive_is_reported_and_the_bridge_lives_on(tmp_path, domain_id):
     with can_chain(tmp_path, 'z_sinusoid', domain_id) as procs, \
             RobotStack(domain_id, None, procs[::2]) as robot:
