@@ -223,12 +223,16 @@ class DriveHost:
         return self._answered.wait(answer_timeout)
 
     def drive_lost(self) -> str:
-        """Why the drive counts as lost ('' while it beats), by ``drive_timeout``."""
+        """
+        Why the drive counts as lost ('' while it beats or answers), by ``drive_timeout``:
+        a TPDO counts as a sign of life too, so that a host whose own process stalled reads
+        the drive's answer to its next SYNC before it judges the drive.
+        """
         if self.drive_seen is None:
             return ''
-        silent = time.monotonic() - self.drive_seen
+        silent = time.monotonic() - max(self.drive_seen, self.feedback.received or 0.0)
         if silent > self.cfg.drive_timeout:
-            return (f'drive {self.cfg.node_id}: no heartbeat for {silent:.2f} s '
+            return (f'drive {self.cfg.node_id}: no heartbeat or TPDO for {silent:.2f} s '
                     f'(> {self.cfg.drive_timeout} s)')
         return ''
 

@@ -36,7 +36,10 @@ def _rig(scenario='z_sinusoid', overrides=QUIET, unit='rad', follower=None):
         net.connect(interface='virtual', channel=channel)
     cfg = load_scenario(resolve_scenario(scenario), overrides)
     device = DriveDevice(nets[0], 5, SimulatedAxis(cfg), unit=unit)
-    bridge = AxisBridge(nets[1], BridgeConfig(unit=unit), HostConfig(),
+    # the drive watches the host's heartbeat with the shipped file's 1 s, not the hardware
+    # default's 0.2 s: on a busy machine this process's heartbeat thread was starved 0.2 s
+    # (EMCY 8130h in the profile-position test, beside a busy soak)
+    bridge = AxisBridge(nets[1], BridgeConfig(unit=unit), HostConfig(drive_watch=1.0),
                         follower or FollowerConfig(deadline=0.05, deceleration=100.0))
     try:
         bridge.configure()

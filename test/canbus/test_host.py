@@ -154,7 +154,7 @@ def test_a_silent_drive_is_reported_lost_after_its_timeout():
         p.device.node.sdo[0x1017].raw = 0          # the drive stops beating
         p.device.node.nmt.stop_heartbeat()
         assert _wait_for(lambda: p.host.drive_lost())
-        assert 'drive 5: no heartbeat for' in p.host.drive_lost()
+        assert 'drive 5: no heartbeat or TPDO for' in p.host.drive_lost()
         assert time.monotonic() - p.host.drive_seen > 0.3
     finally:
         p.close()
