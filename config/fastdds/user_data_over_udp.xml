@@ -5,7 +5,8 @@
   a debugger, a starved process) gets its shared-memory port declared dead and regenerated
   by its writers' processes (Fast DDS 3.2 SharedMemGlobal::Port::WatchTask,
   healthy_check_timeout_ms = 1000, fixed by rmw_fastrtps for ROS_AUTOMATIC_DISCOVERY_RANGE=
-  LOCALHOST); after a race in that regeneration the paused node never received again.
+  LOCALHOST); a paused estimator never received again (most likely a race in that
+  regeneration).
   Announcing only a UDP loopback locator for user data keeps writers off that port.
   Discovery is unchanged. Replace it with your own FASTDDS_DEFAULT_PROFILES_FILE if you need
   to; keep this locator list in it.
