@@ -11,6 +11,7 @@ import pytest
 
 from motor_drive.core.metrics import summarise
 from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.tools.report import write_report
 from motor_drive.tools.scenarios import resolve_scenario
 from motor_drive.tools.sweep import capture_run
 
@@ -108,7 +109,6 @@ def test_a_run_stopped_after_one_sample_reports_why(name, tmp_path):
     A graph run stopped by a fault after its first sample (issue 7: the paused estimator)
     crashed the report on a zero-size reduction: the summary gives the reason instead.
     """
-    from motor_drive.tools.report import write_report
     cfg = load_scenario(resolve_scenario(name))
     cfg = dataclasses.replace(cfg, run=dataclasses.replace(cfg.run,
                                                            duration=cfg.inverter.T_s))
