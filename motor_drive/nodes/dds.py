@@ -7,8 +7,9 @@ the reader has not taken from it for 1 s (SharedMemGlobal::Port::WatchTask; the 
 rmw_fastrtps fixes for ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) and regenerate the port.
 An estimator SIGSTOPped for 10 s then received no measurement for the 110 s the run had
 left, while its own messages still went out and discovery kept it matched (most likely a
-race in that regeneration: read in the Fast DDS 3.2.3 source, not reproduced in isolation). The profile ``config/fastdds/user_data_over_udp.xml`` announces
-a UDP loopback locator only; the graph runs as fast as over shared memory (README).
+race in that regeneration: read in the Fast DDS 3.2.3 source, not reproduced in
+isolation). The profile ``config/fastdds/user_data_over_udp.xml`` announces a UDP loopback
+locator only; the graph runs as fast as over shared memory (README).
 """
 
 import os
