@@ -194,6 +194,7 @@
       - 0.5
       - 1.0
       - 2.0
+      bridge_identification_inductance_tolerance: 0.2
       bridge_identification_turn: 0.0
       bridge_identification_turn_current: 0.0
       bridge_identification_turn_time: 0.5

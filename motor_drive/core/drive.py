@@ -46,6 +46,7 @@ class EstimateSample:
     status: int
     fault: str
     resistance: float = math.nan    # ohm, the EKF's resistance state (NaN without it)
+    inductance: float = math.nan    # H, the EKF's L: the datasheet's, or measured at power-on
     sensor_position: float = math.nan   # m or rad: the processed position sensor (Zhou)
 
 
@@ -83,13 +84,14 @@ class DriveEstimator:
         self.offsets = CurrentOffsets(calibration_samples)
         # then the controller's d-axis staircase: R and the bridge's drop (and the turn: the
         # current sensors' gain error)
-        self.bridge = BridgeFit(identification, model.phases)
+        self.bridge = BridgeFit(identification, model.phases, T_s, model.L)
         if self.bridge.collecting and not ekf.estimate_resistance:
             raise ConfigError('startup.bridge_identification needs ekf.estimate_resistance '
                               '= true')
         # the drive's model of its bridge: V per leg, fading as tanh(i / fade)
         self.bridge_drop, self.bridge_fade = ekf.inverter_drop, ekf.inverter_fade
         self._id_start = None     # (x_hat m, its 1-sigma m, theta_e rad) when the steps began
+        self.identified = ''      # what the identification found, in words, once it has
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
         self.homing_pending = homing
@@ -191,11 +193,12 @@ class DriveEstimator:
         if self.bridge.collecting:
             return
         R, U, fade, residual = self.bridge.result
-        R0 = self.model.R
-        if not (0.0 < R <= 50.0 * R0 and 0.0 <= U <= 0.5 * meas.u_dc):
+        R0, L, L0 = self.model.R, self.bridge.inductance, self.model.L
+        if not (0.0 < R <= 50.0 * R0 and 0.0 <= U <= 0.5 * meas.u_dc
+                and 0.0 < L <= 50.0 * L0):
             self.monitor.fault = (f'bridge identification failed: R = {R:.3g} ohm (model '
-                                  f'{R0:.3g}), drop {U:.3g} V per leg, residual '
-                                  f'{residual:.3g} V')
+                                  f'{R0:.3g}), L = {L:.3g} H (model {L0:.3g}), drop {U:.3g} '
+                                  f'V per leg, residual {residual:.3g} V')
             return
         i_ab = meas.i_ab
         C = self.bridge.correction
@@ -215,7 +218,16 @@ class DriveEstimator:
         self.ekf.set_currents(i_ab)
         # the fit's own spread is far below the heating the walk has to follow
         self.ekf.set_resistance(R, 0.02 * R)
+        tolerance = self.bridge.plan.inductance_tolerance
+        taken = abs(L / L0 - 1.0) > tolerance
+        if taken:
+            self.ekf.set_inductance(L)
         self.bridge_drop, self.bridge_fade = U, fade
+        self.identified = (f'power-on identification: R = {R:.4g} ohm (model {R0:.4g}), '
+                           f'L = {1e3 * L:.4g} mH (model {1e3 * L0:.4g}: '
+                           f'{"replaced" if taken else "kept"}, tolerance '
+                           f'{100 * tolerance:g} %), bridge {U:.3g} V per leg fading below '
+                           f'{fade:.3g} A')
 
     def _sensor_reading(self, meas: MeasurementSample) -> float:
         """The position sensor's reading of this sample (rad); NaN without one."""
@@ -255,7 +267,8 @@ class DriveEstimator:
             fault = fault or self.sensor.fault
         est = EstimateSample(
             k=meas.k, x=tuple(x[:5]), P=self.ekf.P_flat(),
-            resistance=x[5] if len(x) > 5 else math.nan, sensor_position=z,
+            resistance=x[5] if len(x) > 5 else math.nan, inductance=self.ekf.mp.L,
+            sensor_position=z,
             theta_e=self.ekf.theta_e, innovation=self.ekf.innovation, nis=self.ekf.nis,
             observable=self.monitor.observable(x[2]),
             status=STATUS_LOST if fault else STATUS_TRACKING, fault=fault)
@@ -369,6 +382,7 @@ class DriveController:
                 theta = self.model.p * x_p if math.isfinite(x_p) else 0.0
         if calibrating:
             return dataclasses.replace(self.disabled(meas.k), start_up=True)
+        self._follow_inductance(est.inductance)
         if self.staircase.active and not self.fault:
             return self._identify(meas, theta, x_p)
         if self.homing_active:
@@ -422,6 +436,16 @@ class DriveController:
             return self._command(meas.k, out, ms.theta, w_ref, **extra)
         out = self.core.step(meas.i_ab, theta, v_p, x_p, w_ref, load)
         return self._command(meas.k, out, theta, w_ref, **extra)
+
+    def _follow_inductance(self, L: float) -> None:
+        """
+        Tune the current loops to the estimator's L once it has measured the winding
+        (estimation.bridge_fit): a loop tuned to an L 4 x too high rings at rest, and its
+        currents' innovations then read as a lost lock (README "Robustness").
+        """
+        if (hasattr(self.core, 'retune') and math.isfinite(L) and L > 0.0
+                and L != self.core.model.L):
+            self.core.retune(L)
 
     def _identify(self, meas, theta: float, x_p: float) -> CommandSample:
         """

@@ -229,6 +229,10 @@ class _EkfBase:
         """Estimated electrical angle (rad), wrapped."""
         return wrap_angle(self.mp.p * self.x_list()[3])
 
+    def set_inductance(self, L: float) -> None:
+        """Predict with inductance L (H) from the next sample: a measured, not a datasheet L."""
+        self.mp = dataclasses.replace(self.mp, L=L)
+
 
 class FilterpyEkf(_EkfBase):
     """Persson's EKF on filterpy.kalman.ExtendedKalmanFilter (the reference implementation)."""

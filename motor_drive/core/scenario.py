@@ -274,7 +274,8 @@ def identification_plan(cfg: DriveConfig) -> IdentificationPlan:
         sweep=math.radians(turn),
         sweep_samples=int(round(st.bridge_identification_turn_time / cfg.drive_T_s)) if turn
         else 0,
-        sweep_current=st.bridge_identification_turn_current)
+        sweep_current=st.bridge_identification_turn_current,
+        inductance_tolerance=st.bridge_identification_inductance_tolerance)
 
 
 def drive_estimator(cfg: DriveConfig) -> DriveEstimator:

@@ -56,6 +56,14 @@ class StartupConfig:
     bridge_identification_levels: tuple[float, ...] = dataclasses.field(
         default=(0.25, 0.5, 1.0, 2.0), metadata=spec(
             'A', gt=0.0, le=100.0, doc='the staircase\'s d-axis currents, in equal steps'))
+    bridge_identification_inductance_tolerance: float = dataclasses.field(
+        default=0.2, metadata=spec(
+            '', ge=0.0, le=10.0, doc='the staircase\'s transients give L too '
+            '(estimation.bridge_fit.fit_inductance); the EKF and the current loops take it '
+            'only when it differs from the model\'s by more than this fraction. The fit '
+            'scatters by 4 % (1 sigma) and reads up to 10 % high on the real-motor profile, '
+            'whose winding is 5 % below its datasheet: there the datasheet is the better '
+            'value, and a drive told L x 0.3 or x 4 is not (0: always the fit)'))
     bridge_identification_turn: float = dataclasses.field(default=0.0, metadata=spec(
         'deg el', ge=0.0, le=360.0, doc='after the staircase, turn its frame by this much and '
         'back, and fit the current sensors\' gain error to the d-axis voltage '

@@ -101,6 +101,7 @@ def estimate_to_msg(e: EstimateSample, t: float, frame: str, msg=None) -> Estima
     msg.theta_e = e.theta_e
     msg.velocity, msg.position, msg.load = e.x[2], e.x[3], e.x[4]
     msg.resistance = e.resistance
+    msg.inductance = e.inductance
     msg.sensor_position = e.sensor_position
     msg.innovation = list(e.innovation)
     msg.nis = e.nis
@@ -120,7 +121,8 @@ def estimate_from_msg(msg: EstimatorState) -> EstimateSample:
     return EstimateSample(k=int(msg.k), x=x, P=tuple(msg.covariance), theta_e=msg.theta_e,
                           innovation=tuple(msg.innovation), nis=msg.nis,
                           observable=msg.observable, status=status, fault=fault,
-                          resistance=msg.resistance, sensor_position=msg.sensor_position)
+                          resistance=msg.resistance, inductance=msg.inductance,
+                          sensor_position=msg.sensor_position)
 
 
 def command_to_msgs(c: CommandSample, t: float, frame: str, source: str,

@@ -80,6 +80,7 @@ class EkfEstimatorNode(Node):
         self.last_msg = None          # answer to a re-sent measurement
         self._msg = EstimatorState()  # reused every sample
         self.fault = ''
+        self._identified = ''         # the power-on identification's result, once logged
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.pub_state = self.create_publisher(EstimatorState, 'estimator_state', LOCKSTEP)
         self.pub_joint = self.create_publisher(JointState, 'joint_states', STATUS)
@@ -202,6 +203,9 @@ class EkfEstimatorNode(Node):
             self.diag.set(OK, f'estimating from sample {meas.k}')
         self.last_k = meas.k
         est = self.estimator.update(meas)
+        if self.estimator.identified and self._identified != self.estimator.identified:
+            self._identified = self.estimator.identified
+            self.get_logger().info(self._identified)
         lock_lost = est.status != STATUS_TRACKING     # the monitor's verdict (not the stream's)
         if self.fault:
             est = dataclasses.replace(est, status=STATUS_LOST, fault=self.fault)

@@ -13,6 +13,8 @@ float64 position            # [m] or [rad]
 float64 velocity            # [m/s] or [rad/s]
 float64 load                # estimated load [N] or [N m]
 float64 resistance          # estimated phase resistance [ohm]; NaN without that state
+float64 inductance          # the EKF's phase inductance [H]: the datasheet's, or measured
+                            # at power-on (the controller's current loops follow it)
 float64 sensor_position     # the position sensor's processed reading (encoder, MRPS +
                             # LRHC, unwrapped; Zhou 2018) [m] or [rad]; NaN: sensorless
 float64[2] innovation       # y_k - C x_prior [A]

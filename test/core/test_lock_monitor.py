@@ -25,9 +25,14 @@ def test_a_loss_beyond_90_deg_el_is_declared_within_20_ms(profile, label):
     assert r['declared_at_s'] <= r['angle_lost_at_s'] + 0.020, r
 
 
-@pytest.mark.parametrize('label', ['R x 0.1', 'R x 3', 'L x 0.4', 'm x 1.5'])
+@pytest.mark.parametrize('label', ['R x 0.1', 'R x 3', 'L x 0.1', 'L x 0.4', 'L x 4',
+                                   'm x 1.5'])
 def test_the_real_motor_moving_correctly_is_not_declared_lost(label):
-    """Table 6.2 cases inside the thesis's intervals, on the real motor: no false alarm."""
+    """
+    Table 6.2 cases inside the thesis's intervals, on the real motor: no false alarm. A
+    drive told L x 0.1 lost the angle, and x 4 was a false alarm, until the power-on
+    identification measured L (estimation.bridge_fit.fit_inductance).
+    """
     r = lock_case('real_motor', label, CASES[label])
     assert r['truth'] == 'correct', r
     assert r['verdict'] == 'ok', r

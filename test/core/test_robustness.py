@@ -173,6 +173,38 @@ def test_the_bridge_identification_finds_the_plants_bridge_and_resistance(scenar
     assert estimator.monitor.locked
 
 
+@pytest.mark.parametrize('scenario, told', [('l_e2', 1.0), ('l_e2', 0.05), ('l_e2', 4.0),
+                                             ('h1', 1.0)])
+def test_the_identification_measures_the_windings_inductance(scenario, told):
+    """
+    The same staircase's transients give L: the plant's (0.95 x Table 6.1 on the linear
+    motor, 0.97 x Table 7.1 on the stepper), whatever L the drive was told (x 0.05 makes
+    its current loops 20 x too slow, x 4 too fast). Within 15 %: over five noise seeds on
+    the exact model the fit scatters by 4 % (1 sigma); here it finds 0.98-1.05 mH against
+    0.95 on the linear motor, 1.16 mH against 1.22 on the stepper. A model L that far off
+    (x 0.05, x 4) is replaced: the EKF predicts with the fit and the position controller's
+    current loops are tuned to it (K_P = L w). The datasheet's L, within the tolerance of
+    the fit, is kept.
+    """
+    cfg = load_scenario(resolve_scenario(scenario), {'model_error': {'L': told}},
+                        profile='real_motor')
+    plant, estimator, controller, reference = build_blocks(cfg)
+    for _ in range(calibration_samples(cfg) + identification_plan(cfg).n_samples + 1):
+        meas = plant.measure()
+        cmd = controller.step(meas, estimator.step(meas), reference)
+        plant.apply(cmd.u_ab, cmd.enabled)
+        plant.advance()
+    L = estimator.bridge.inductance
+    assert L == pytest.approx(cfg.true_motor.L, rel=0.15)
+    used = L if told != 1.0 else cfg.drive_model.L
+    assert estimator.ekf.mp.L == used
+    core = controller.core
+    if hasattr(core, 'retune'):
+        w = cfg.controller.current_bandwidth
+        assert core.pi_d.K_P == core.pi_q.K_P == pytest.approx(used * w)
+    assert estimator.monitor.locked
+
+
 def _run_power_on(cfg, extra: int = 0):
     """The blocks of ``cfg`` after its power-on calibration and identification (+ extra)."""
     plant, estimator, controller, reference = build_blocks(cfg)

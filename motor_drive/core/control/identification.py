@@ -36,6 +36,7 @@ class IdentificationPlan:
     sweep: float = 0.0          # rad el the frame turns (and back)
     sweep_samples: int = 0
     sweep_current: float = 0.0  # A on the d axis while it turns (0: the last level)
+    inductance_tolerance: float = 0.2   # the fitted L replaces the model's beyond this
 
     @property
     def n_samples(self) -> int:

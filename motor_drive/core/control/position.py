@@ -142,6 +142,14 @@ class PositionController:
         self.pi_q = PiController(model.L * w, model.R * w, T_s, cfg.e_freeze)
         self._saturated = False
 
+    def retune(self, L: float) -> None:
+        """
+        Current loops for a measured inductance L (H): K_P = L w, Persson (3.25). K_I = R w
+        stays: the integrator takes up R's error, while L sets the loop's gain.
+        """
+        self.model = dataclasses.replace(self.model, L=L)
+        self.pi_d.K_P = self.pi_q.K_P = L * self.cfg.current_bandwidth
+
     def describe(self) -> str:
         """One line on the design, for the node's ready message."""
         return f'LQ position loop, K_q = [{self.K_q[0]:.1f}, {self.K_q[1]:.1f}]'

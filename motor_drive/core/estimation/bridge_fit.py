@@ -9,6 +9,11 @@ not, so the steps' mean voltages and currents give R and U by linear least squar
 fade current of s (how the loss fades near zero current) by a search around it. Taken
 on the settled second half of each step (L/R = 0.23 ms on the ETEL motor, steps of 20 ms).
 
+The steps' transients give the winding's L as well (``fit_inductance``): where the
+datasheet's L is further off than the fit's tolerance, the EKF and the current loops then run
+on the L of this motor. A drive model with L x 0.3 or x 4 read as a lost lock on the
+real-motor profile, and below L x 0.3 the angle was lost (README "Robustness").
+
 Persson's EKF could in principle learn both as states, but its measurement covariance
 (R2 = 100 A^2, (6.24)) makes each sample nearly worthless: a bridge state moved 0.05 of 0.2 V
 in 0.2 s. The least-squares fit has the same data and no such prior.
@@ -29,7 +34,7 @@ from scipy.optimize import minimize_scalar
 from motor_drive.core.control.identification import IdentificationPlan
 from motor_drive.core.inverter import inverter_voltage_error, phase_currents
 
-__all__ = ['BridgeFit', 'fit_bridge', 'fit_gains', 'fit_linear']
+__all__ = ['BridgeFit', 'fit_bridge', 'fit_gains', 'fit_inductance', 'fit_linear']
 
 
 def fit_linear(i_ab: np.ndarray, u_ab: np.ndarray, theta: float, fade: float,
@@ -99,17 +104,63 @@ def fit_gains(i_ab: np.ndarray, u_ab: np.ndarray, age: np.ndarray, weight: np.nd
     return np.array([[t_aa, t_ab], [t_ab, t_bb]]), float(U)
 
 
+def fit_inductance(i_ab: np.ndarray, u_ab: np.ndarray, theta: float, R: float, U: float,
+                   fade: float, T_s: float, phases: int, L_guess: float, first: int) -> float:
+    """
+    Return L (H) from the staircase's samples (measured currents ``i_ab``, the voltages
+    commanded over the next period ``u_ab``, one row per sample) on the d axis at
+    ``theta``, given the fitted R and bridge (U per leg, fade); samples before ``first`` are
+    simulated but not compared.
+
+    At rest the winding is R and L alone. The fit simulates the d-axis current from the
+    commanded voltages, i+ = a i + (1 - a) / R (u + U s(i)) with a = exp(-T_s R / L) (exact
+    for a voltage held over the period), and takes the L whose response is nearest the
+    measured one (output error: scipy's bounded search over log L). The bridge's loss is
+    evaluated on the simulated current. Two shortcuts gave L wrong, both measured on the
+    ETEL motor: a regression of each sample's current change on its voltage (55 % low:
+    the current loop answers each sample's sensor noise, so the two share it), and the
+    bridge's loss on the measured currents (+50 % on the real-motor profile: a phase near
+    zero current sits in the loss's fade, where the sensor noise moves it by volts). The
+    first step, from zero current, crosses the fade within a period or two, faster than a
+    loss held over the period can follow: compared too, it read 5 % high there.
+    """
+    if not R > 0.0:
+        return math.nan                 # no winding to simulate: the caller says so
+    d = np.array([math.cos(theta), math.sin(theta)])
+    i_d, u_d = i_ab @ d, u_ab @ d
+
+    def loss(i: float) -> float:
+        e = inverter_voltage_error(phase_currents(i * d[0], i * d[1], phases), U, fade)
+        return e[0] * d[0] + e[1] * d[1]
+
+    def misfit(log_ratio: float) -> float:
+        a = math.exp(-T_s * R / (L_guess * math.exp(log_ratio)))
+        gain, i, total = (1.0 - a) / R, float(i_d[0]), 0.0
+        for k, (measured, u) in enumerate(zip(i_d, u_d)):
+            if k >= first:
+                total += (i - measured) ** 2
+            i = a * i + gain * (u + loss(i))
+        return total
+
+    best = minimize_scalar(misfit, bounds=(math.log(0.01), math.log(100.0)), method='bounded',
+                           options={'xatol': 1e-3})
+    return L_guess * math.exp(best.x)
+
+
 class BridgeFit:
     """
     The staircase's samples (the plan's levels in equal steps), fitted at its end; then the
     turn's samples, from which ``correction`` is fitted at the end of the turn.
     """
 
-    def __init__(self, plan: IdentificationPlan, phases: int) -> None:
+    def __init__(self, plan: IdentificationPlan, phases: int, T_s: float,
+                 L_guess: float) -> None:
         self.plan = plan
         self.n_levels = len(plan.levels)
         self.phases = phases
+        self.T_s, self.L_guess = T_s, L_guess
         self.count = 0
+        self._samples = np.zeros((plan.staircase_samples, 4))     # i_ab, u_ab of each
         self._i = np.zeros((self.n_levels, 2))
         self._u = np.zeros((self.n_levels, 2))
         self._n = np.zeros(self.n_levels)
@@ -119,6 +170,7 @@ class BridgeFit:
         self._step_heat = np.zeros(self.n_levels)
         self._turn_heat = np.zeros(plan.sweep_samples)
         self.result = None          # (R, U, fade, residual) once fitted (R: the turn's)
+        self.inductance = None      # L (H) from the staircase's transients, once fitted
         # T / ((T_aa + T_bb)/2) once the turn is fitted: i = correction @ i_measured takes
         # the sensors' gain error out (their mean gain is R's, which the EKF estimates)
         self.correction = None
@@ -135,6 +187,7 @@ class BridgeFit:
         n = self.plan.staircase_samples
         self._heat += i_ab[0] ** 2 + i_ab[1] ** 2
         if self.count < n:
+            self._samples[self.count] = (*i_ab, *u_ab)
             j, within = divmod(self.count * self.n_levels, n)
             if 2 * within >= n:                    # the settled second half of the step
                 self._i[j] += i_ab
@@ -148,6 +201,10 @@ class BridgeFit:
         if self.count == n:
             m = self._n[:, None]
             self.result = fit_bridge(self._i / m, self._u / m, theta, self.phases)
+            R, U, fade, _ = self.result
+            self.inductance = fit_inductance(self._samples[:, :2], self._samples[:, 2:], theta,
+                                             R, U, fade, self.T_s, self.phases, self.L_guess,
+                                             first=n // self.n_levels)
         if self.count == self.plan.n_samples and self.plan.sweep_samples:
             self._fit_turn()
 
