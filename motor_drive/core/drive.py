@@ -190,8 +190,8 @@ class DriveEstimator:
             x = self.ekf.x_list()
             self._id_start = (x[3], math.sqrt(self.ekf.P_array()[3, 3]), self.ekf.theta_e)
         self.bridge.add(meas.i_ab, meas.u_ab, self._id_start[2])
-        if self.bridge.collecting:
-            return
+        if self.bridge.collecting or self.monitor.fault:
+            return                  # a fault before the fit stays the one reported (latched)
         R, U, fade, residual = self.bridge.result
         R0, L, L0 = self.model.R, self.bridge.inductance, self.model.L
         if not (0.0 < R <= 50.0 * R0 and 0.0 <= U <= 0.5 * meas.u_dc

@@ -205,6 +205,21 @@ def test_the_identification_measures_the_windings_inductance(scenario, told):
     assert estimator.monitor.locked
 
 
+def test_a_drive_told_a_fiftieth_of_its_inductance_names_the_first_fault():
+    """
+    L x 0.02: R T_s / L = 18, and Persson's explicit Euler prediction (4.18) of the current
+    diverges once that passes 2, while the output is still off for the offsets. The monitor
+    declares the innovation, and that first fault stays the one reported: the staircase's
+    fit, run on those samples, fails too, but must not overwrite it.
+    """
+    cfg = load_scenario(resolve_scenario('l_e2'), {'model_error': {'L': 0.02}},
+                        profile='real_motor')
+    assert cfg.motor.R * cfg.inverter.T_s / cfg.drive_model.L > 2.0
+    _plant, estimator, cmd = _run_power_on(cfg, extra=2)
+    assert estimator.monitor.fault.startswith('current innovation'), estimator.monitor.fault
+    assert not cmd.enabled
+
+
 def _run_power_on(cfg, extra: int = 0):
     """The blocks of ``cfg`` after its power-on calibration and identification (+ extra)."""
     plant, estimator, controller, reference = build_blocks(cfg)
