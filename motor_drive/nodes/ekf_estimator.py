@@ -157,7 +157,11 @@ class EkfEstimatorNode(Node):
     def ready(self) -> bool:
         """Before the first estimate: initialised and the readers matched (else say why)."""
         if not self.initialised:
-            why = 'waiting for standstill_result before the first estimate'
+            # with the publishers this node's participant has discovered: a result the
+            # recorder got and this node never did (busy soak, 2026-12-18) needs telling
+            # a discovery that never happened from a sample that was lost
+            why = (f'waiting for standstill_result before the first estimate '
+                   f'({self.count_publishers("standstill_result")} publisher(s) discovered)')
         elif self.pub_state.get_subscription_count() < 1 + self.settings.recorder:
             why = 'waiting for the readers of estimator_state'
         else:

@@ -322,7 +322,8 @@ class StandstillDetectorNode(Node):
             self.diag.set(ERROR, f'detection failed: {msg.reason}')
         else:
             self.diag.set(OK, f'detected {msg.position:.5f} {self.cfg.motor.position_unit} '
-                          f'(theta_e {msg.theta_e:.3f} rad)')
+                          f'(theta_e {msg.theta_e:.3f} rad), standstill_result read by '
+                          f'{self.pub.get_subscription_count()} subscriber(s)')
         self.pub.publish(msg)
         response.result = msg
         return response
