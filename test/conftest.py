@@ -26,12 +26,14 @@ CONFIG = ROOT / 'config'
 EXACT = CurrentSensorConfig(noise_std=0.0, adc_bits=0, encoder_resolution=0.0)
 
 
-def _domains(first: int = 60, last: int = 99):
+def _domains():
     """
-    This process's cycle of test domain ids: 60..99 split between the pytest-xdist
-    workers (gw0, gw1, ...) so two graph tests running at once never share a domain, and
-    offset by the process id so parallel CI runs differ.
+    This process's cycle of test domain ids: 60..99 (or MOTOR_DRIVE_TEST_DOMAINS, e.g.
+    100-139, for a second test run beside one) split between the pytest-xdist workers
+    (gw0, gw1, ...) so two graph tests running at once never share a domain, and offset by
+    the process id so parallel runs differ.
     """
+    first, last = map(int, os.environ.get('MOTOR_DRIVE_TEST_DOMAINS', '60-99').split('-'))
     workers = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
     worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
     size = (last + 1 - first) // workers

@@ -305,3 +305,4 @@
     node:
       recorder: false
       detect_on_start: true
+      result_readers: 2

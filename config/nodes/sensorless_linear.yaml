@@ -306,3 +306,4 @@
     node:
       recorder: false
       detect_on_start: true
+      result_readers: 2

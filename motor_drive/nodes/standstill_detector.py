@@ -5,9 +5,10 @@ standstill_detector: standstill position detection on request (Persson ch. 5).
 uses its power stage; the controller's commands are overridden meanwhile), runs the six
 high-frequency measurements through the inverter's ``~/mam_measure`` front end, gives the
 authority back, estimates the position with the reference table, publishes
-``standstill_result`` (latched) and returns it. A refused claim, a refused, timed-out or
-non-finite measurement ends the detection as FAILED with the reason; the authority is
-released in every case (and its lease expires should this node die).
+``standstill_result`` (latched, once ``node.result_readers`` readers are matched) and
+returns it. A refused claim, a refused, timed-out or non-finite measurement ends the
+detection as FAILED with the reason; the authority is released in every case (and its
+lease expires should this node die).
 
 ``method: dc_alignment`` (the classical baseline, core.standstill.dc_alignment) commands
 the inverter through the lock-step loop instead: its loop node
@@ -65,6 +66,9 @@ class StandstillDetectorSettings:
         doc='DC alignment: wait for a recorder to match voltage_command as well'))
     detect_on_start: bool = dataclasses.field(default=False, metadata=spec(
         doc='detect once by itself when the front end appears (ros2 launch start-up)'))
+    result_readers: int = dataclasses.field(default=0, metadata=spec(
+        ge=0, le=64, doc='readers standstill_result waits for before it is published (the '
+        'estimator, the inverter when it starts on the result, a recorder)'))
     frame_id: str = 'motor'
 
     def __post_init__(self) -> None:
@@ -318,15 +322,40 @@ class StandstillDetectorNode(Node):
                 msg.status, msg.reason = StandstillResult.STATUS_FAILED, str(exc)
             finally:
                 self._busy.release()
+        readers = self._publish_result(msg)
         if msg.status == StandstillResult.STATUS_FAILED:
             self.diag.set(ERROR, f'detection failed: {msg.reason}')
         else:
             self.diag.set(OK, f'detected {msg.position:.5f} {self.cfg.motor.position_unit} '
-                          f'(theta_e {msg.theta_e:.3f} rad), standstill_result read by '
-                          f'{self.pub.get_subscription_count()} subscriber(s)')
-        self.pub.publish(msg)
+                          f'(theta_e {msg.theta_e:.3f} rad), standstill_result published to '
+                          f'{readers} reader(s)')
         response.result = msg
         return response
+
+    def _publish_result(self, msg: StandstillResult) -> int:
+        """
+        Publish the result once its readers are matched, and wait until each one has it.
+
+        The result is latched, but a Fast DDS reader that matches a transient-local writer
+        after the write can miss the sample (eProsima/Fast-DDS#3822, open): once in the busy
+        soak the estimator never got a result the recorder had, and the drive never
+        started. So, as the lock-step writers do, publish to matched readers only.
+        """
+        want, timeout = self.settings.result_readers, self.settings.discovery_timeout
+        deadline = time.monotonic() + timeout
+        while (have := self.pub.get_subscription_count()) < want:
+            if time.monotonic() > deadline:
+                self.get_logger().warning(f'standstill_result: {have} of {want} reader(s) '
+                                          f'within {timeout} s; published for late joiners')
+                break
+            self.diag.set(self.diag.level, f'waiting for the readers of standstill_result '
+                          f'({have} of {want})')
+            time.sleep(0.02)
+        self.pub.publish(msg)
+        if not self.pub.wait_for_all_acked(Duration(seconds=timeout)):
+            self.get_logger().warning(f'standstill_result not acknowledged by every reader '
+                                      f'within {timeout} s')
+        return have
 
 
 def main(args=None) -> None:

@@ -56,7 +56,9 @@ def write_params(cfg: DriveConfig, path: pathlib.Path, mode: str = 'lockstep',
         'ekf_estimator': {'recorder': recorder,
                           'require_standstill': launch_startup or method == 'dc_alignment'},
         'position_controller': {'recorder': recorder},
-        'standstill_detector': {'recorder': recorder, 'detect_on_start': launch_startup},
+        'standstill_detector': {'recorder': recorder, 'detect_on_start': launch_startup,
+                                # the estimator, the inverter if it waits, the recorder
+                                'result_readers': 1 + launch_startup + recorder},
     }
     # use_sim_time as the launch file sets it, so ros2 run with this file starts the same
     data = {'/**': {'ros__parameters': to_dict(cfg)},

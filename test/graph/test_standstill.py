@@ -162,6 +162,39 @@ def test_detection_succeeds_with_the_front_end(domain_id):
     assert abs(np.degrees(err)) < 10.0 and r.measurements == 6
 
 
+def test_the_result_goes_out_once_its_readers_are_matched(domain_id):
+    """
+    node.result_readers: a reader that matches a latched writer after the write can miss
+    the sample in Fast DDS (eProsima/Fast-DDS#3822; the estimator once never started), so
+    the detector waits for its readers: even a volatile one, matched after the detection
+    ended, gets the result.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from motor_drive.nodes.qos import STATUS
+    with front_end_and_detector(domain_id, ('-p', 'node.autostart:=false'),
+                                ('-p', 'node.result_readers:=1',
+                                 '-p', 'node.discovery_timeout:=600.0')) as probe:
+        probe.subscribe(DiagnosticArray, '/diagnostics', STATUS)
+        fe = probe.node.create_client(MamMeasure, '/inverter_sim/mam_measure')
+        probe.wait_for('the MAM front end', fe.service_is_ready)
+        client = probe.node.create_client(Detect, '/standstill_detector/detect')
+        probe.wait_for('the detect service', client.service_is_ready)
+        future = client.call_async(Detect.Request(method='mam'))
+        waiting = 'waiting for the readers of standstill_result (0 of 1)'
+        probe.wait_for('the detector to wait for a reader', lambda: any(
+            waiting in st.message for m in probe.received['/diagnostics'] for st in m.status))
+        assert not future.done()
+        probe.subscribe(StandstillResult, '/standstill_result', QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE))
+        got = probe.received['/standstill_result']
+        probe.wait_for('the result', lambda: got and future.done())
+    answer = future.result().result
+    assert answer.status == StandstillResult.STATUS_SUCCEEDED, answer.reason
+    assert [(r.position, r.theta_e) for r in got] == [(answer.position, answer.theta_e)]
+
+
 def test_missing_table_stops_the_detector_with_its_name(domain_id):
     p = start_node('standstill_detector', domain_id, '-p', 'startup.table:=nope.csv')
     out, _ = p.communicate(timeout=30)
