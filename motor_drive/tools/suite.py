@@ -88,36 +88,14 @@ def detect_startup(node, wait, method: str) -> tuple:
     Returns (ok, reason, info). A failed detection stops the run before the drive enables.
     """
     from motor_drive_msgs.srv import Detect, ResetEstimator
-    from std_msgs.msg import String
-    from motor_drive.nodes.qos import AUTHORITY_QOS
     detect = node.create_client(Detect, '/standstill_detector/detect')
     reset = node.create_client(ResetEstimator, '/ekf_estimator/reset')
     for client, name in ((detect, 'standstill_detector'), (reset, 'ekf_estimator')):
         if not wait(client.service_is_ready, 30.0):
             return False, f'{name} service not available', None
-    owner = {}
-    node.create_subscription(String, '/command_authority',
-                             lambda m: owner.update(name=m.data), AUTHORITY_QOS)
-    future = detect.call_async(Detect.Request(method=method))
     if method == 'dc_alignment':
-        info = {'method': method, 'ok': False, 'pending': True}
-
-        def on_result(f):
-            info.update(_result_info(f.result().result), pending=False)
-            info['failed'] = '' if info['ok'] else f'DC alignment failed: {info["reason"]}'
-        future.add_done_callback(on_result)
-        if not wait(lambda: owner.get('name', '').startswith('standstill_detector')
-                    or future.done(), 30.0):
-            return False, 'standstill_detector did not take the command authority', info
-        # the detector waited for its publisher to match the recorder (writer side); the
-        # recorder's reader must match it too, or it drops the first commands (seen: 958 of
-        # 2500 with both cores busy): the controller's and the detector's loop publisher
-        commands = [s for s in node.subscriptions if s.topic_name == '/voltage_command']
-        if commands and not wait(lambda: commands[0].get_publisher_count() >= 2
-                                 or future.done(), 30.0):
-            return False, 'the recorder did not match the DC alignment\'s publisher', info
-        return (True, '', info) if not future.done() or info['ok'] else (
-            False, info['failed'], info)
+        return _start_alignment(node, wait, detect)
+    future = detect.call_async(Detect.Request(method=method))
     if not wait(future.done, 60.0):
         return False, 'standstill detection did not answer within 60 s', None
     info = _result_info(future.result().result)
@@ -128,6 +106,39 @@ def detect_startup(node, wait, method: str) -> tuple:
     if not wait(future.done, 30.0) or not future.result().success:
         return False, 'ekf_estimator did not accept the initial position', info
     return True, '', info
+
+
+def _start_alignment(node, wait, detect) -> tuple:
+    """detect_startup's DC alignment: return once the detector commands the loop."""
+    from motor_drive_msgs.srv import Detect
+    from std_msgs.msg import String
+    from motor_drive.nodes.qos import AUTHORITY_QOS
+    owner = {}
+    authority = node.create_subscription(String, '/command_authority',
+                                         lambda m: owner.update(name=m.data), AUTHORITY_QOS)
+    # matched before the claim it watches for: a late joiner can miss a latched sample
+    # (eProsima/Fast-DDS#3822)
+    if not wait(lambda: authority.get_publisher_count() >= 1, 30.0):
+        return False, 'inverter_sim/command_authority not discovered within 30 s', None
+    future = detect.call_async(Detect.Request(method='dc_alignment'))
+    info = {'method': 'dc_alignment', 'ok': False, 'pending': True}
+
+    def on_result(f):
+        info.update(_result_info(f.result().result), pending=False)
+        info['failed'] = '' if info['ok'] else f'DC alignment failed: {info["reason"]}'
+    future.add_done_callback(on_result)
+    if not wait(lambda: owner.get('name', '').startswith('standstill_detector')
+                or future.done(), 30.0):
+        return False, 'standstill_detector did not take the command authority', info
+    # the detector waited for its publisher to match the recorder (writer side); the
+    # recorder's reader must match it too, or it drops the first commands (seen: 958 of
+    # 2500 with both cores busy): the controller's and the detector's loop publisher
+    commands = [s for s in node.subscriptions if s.topic_name == '/voltage_command']
+    if commands and not wait(lambda: commands[0].get_publisher_count() >= 2
+                             or future.done(), 30.0):
+        return False, 'the recorder did not match the DC alignment\'s publisher', info
+    return (True, '', info) if not future.done() or info['ok'] else (
+        False, info['failed'], info)
 
 
 class Processes:

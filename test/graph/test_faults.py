@@ -288,6 +288,9 @@ def test_a_late_standstill_result_is_waited_for(domain_id):
         t0 = time.monotonic()
         probe.wait_for('3 s of waiting', lambda: time.monotonic() - t0 > 3.0, resend=(pub, m))
         assert _command(probe, 0) is None            # no trip while it waits
+        # to a matched reader, as the detector publishes (a late joiner can miss it)
+        probe.wait_for('the estimator to read standstill_result',
+                       lambda: result.get_subscription_count() >= 1, resend=(pub, m))
         result.publish(StandstillResult(status=StandstillResult.STATUS_SUCCEEDED,
                                         method='mam', position=0.05, position_std=1e-3))
         probe.wait_for('command k=0', lambda: _command(probe, 0) is not None, resend=(pub, m))
