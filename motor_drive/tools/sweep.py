@@ -30,7 +30,8 @@ motor_drive_sweep: the thesis's multi-run experiments.
               feed-forward and the field hold) against loads up to the force limit (47 N
               at 4 A): springs of 20 and 40 N at the target, payloads of +-20 and +-40 N,
               the force table with friction, dry friction alone; the static error at the
-              end (issue: <= 0.3 mm) and the lock.
+              end (issue: <= 0.3 mm) and the lock, over --seeds noise seeds (--set: an
+              override for every run).
   efficiency  Persson §7.6.6 (H6): the HSM into a short-circuited DC motor at 500 and
               1000 rpm, the commutation angle psi from -90 to +50 deg el; the powers of
               (7.16)-(7.21) and the efficiency, beside the closed-form steady state of the
@@ -502,21 +503,40 @@ def holding_run(cfg) -> dict:
 
 
 def sweep_holding(args) -> dict:
+    """
+    Each load with the scenario's noise seed and ``--seeds`` - 1 more (seed + 1, ...): a
+    held glider's error is a matter of tenths of a millimetre, which one noise draw moves
+    (the table row on the real motor: 0.07-0.99 mm over three seeds). ``--set`` overrides
+    apply to every run, over the row's load.
+    """
+    from motor_drive.core.scenario import merge
+    from motor_drive.tools.run_scenario import parse_overrides
+    if args.seeds < 1:
+        raise ConfigError(f'--seeds {args.seeds}: at least 1')
+    extra = parse_overrides(args.set)
     rows = []
     for label, load in HOLDING_LOADS.items():
-        print(f'\r  {label:40s}', end='', file=sys.stderr, flush=True)
         over = {'load': {'spring_k': 0.0, **load}}
         if load.get('stiction'):
             over['controller'] = {'field_hold': {'friction': load['coulomb']}}
-        cfg = load_scenario(resolve_scenario('l_hold_load'), over, profile=args.profile)
-        rows.append({'load': label, **holding_run(cfg)})
+        cfg = load_scenario(resolve_scenario('l_hold_load'), merge(over, extra),
+                            profile=args.profile)
+        for seed in range(cfg.run.seed, cfg.run.seed + args.seeds):
+            print(f'\r  {label:40s} seed {seed}', end='', file=sys.stderr, flush=True)
+            run = dataclasses.replace(cfg.run, seed=seed)
+            rows.append({'load': label, 'seed': seed,
+                         **holding_run(dataclasses.replace(cfg, run=run))})
     print(file=sys.stderr)
-    for r in rows:
-        print(f'{r["load"]:34s} final {r["final_error_mm"]:5.2f} mm, last 1 s max '
-              f'{r["last_second_max_mm"]:5.2f} mm, angle error max '
-              f'{r["angle_error_max_deg_el"]:5.1f} deg el{", LOCK LOST" if r["lock_lost"] else ""}')
+    for label in HOLDING_LOADS:
+        runs = [r for r in rows if r['load'] == label]
+        final = [r['final_error_mm'] for r in runs]
+        lost = sum(r['lock_lost'] for r in runs)
+        print(f'{label:40s} final {min(final):5.2f}-{max(final):5.2f} mm, angle error max '
+              f'{max(r["angle_error_max_deg_el"] for r in runs):5.1f} deg el'
+              f'{f", LOCK LOST {lost} of {len(runs)}" if lost else ""}')
     worst = max(r['final_error_mm'] for r in rows)
-    print(f'largest static error: {worst:.2f} mm (issue 8: <= 0.3 mm; thesis L-E3: 1 and 4 mm)')
+    print(f'largest static error over {args.seeds} seed(s): {worst:.2f} mm (issue 8: <= 0.3 mm; '
+          f'thesis L-E3: 1 and 4 mm)')
     return {'runs': rows, 'largest_final_error_mm': worst}
 
 
@@ -694,7 +714,10 @@ def main(argv=None) -> int:
     hs.add_argument('--estimate', choices=('table', 'atan'), default='table',
                     help='S-HSM2 look-up (default) or S-HSM1 atan2')
     sub.add_parser('lock-monitor', help='the lock monitor\'s verdicts against the truth')
-    sub.add_parser('holding', help='the held step against loads up to the force limit')
+    ho = sub.add_parser('holding', help='the held step against loads up to the force limit')
+    ho.add_argument('--seeds', type=int, default=1, help='noise seeds per load (default 1)')
+    ho.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
+                    help='override a config value of every run, e.g. --set "ekf.R1=[...]"')
     ef = sub.add_parser('efficiency', help='H6: efficiency against the commutation angle')
     ef.add_argument('--psi', type=float, nargs='+', default=list(range(-90, 51, 10)),
                     help='commutation angles (deg el)')
