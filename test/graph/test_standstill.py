@@ -114,13 +114,18 @@ def _owners(bag_path) -> list:
                 for c, _t, raw in bag.messages(connections=conns)]
 
 
-def _detect(probe, front_end=True):
+def _request_detect(probe, front_end=True):
+    """Ask the detector for a MAM detection; return the answer's future."""
     if front_end:       # both processes up first: the detector waits 2 s per measurement
         fe = probe.node.create_client(MamMeasure, '/inverter_sim/mam_measure')
         probe.wait_for('the MAM front end', fe.service_is_ready)
     client = probe.node.create_client(Detect, '/standstill_detector/detect')
     probe.wait_for('the detect service', client.service_is_ready)
-    future = client.call_async(Detect.Request(method='mam'))
+    return client.call_async(Detect.Request(method='mam'))
+
+
+def _detect(probe, front_end=True):
+    future = _request_detect(probe, front_end)
     probe.wait_for('the detection result', future.done, timeout=120)
     return future.result().result
 
@@ -176,11 +181,7 @@ def test_the_result_goes_out_once_its_readers_are_matched(domain_id):
                                 ('-p', 'node.result_readers:=1',
                                  '-p', 'node.discovery_timeout:=600.0')) as probe:
         probe.subscribe(DiagnosticArray, '/diagnostics', STATUS)
-        fe = probe.node.create_client(MamMeasure, '/inverter_sim/mam_measure')
-        probe.wait_for('the MAM front end', fe.service_is_ready)
-        client = probe.node.create_client(Detect, '/standstill_detector/detect')
-        probe.wait_for('the detect service', client.service_is_ready)
-        future = client.call_async(Detect.Request(method='mam'))
+        future = _request_detect(probe)
         waiting = 'waiting for the readers of standstill_result (0 of 1)'
         probe.wait_for('the detector to wait for a reader', lambda: any(
             waiting in st.message for m in probe.received['/diagnostics'] for st in m.status))
