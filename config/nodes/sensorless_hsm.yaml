@@ -204,6 +204,10 @@
       homing_timeout: 4.0
       homing_stall_load: 0.5
       homing_hold: 0.0
+      friction_identification: 0.0
+      friction_identification_speeds:
+      - 0.1
+      - 0.05
       redetect: false
       redetect_attempts: 5
       pulse_estimate: table

@@ -21,6 +21,7 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.estimation.bridge_fit import BridgeFit
 from motor_drive.core.estimation.current_offsets import CurrentOffsets
 from motor_drive.core.estimation.position_sensor import PositionSensor
+from motor_drive.core.friction_identification import FrictionIdentification
 from motor_drive.core.homing import Homing
 from motor_drive.core.inverter import inverter_voltage_error, phase_currents
 from motor_drive.core.motors.stator_frame import MotorParams
@@ -293,7 +294,8 @@ class DriveController:
     def __init__(self, model: MotorParams, cfg: ControllerConfig, T_s: float,
                  u_max: float, homing=None, resume: bool = False,
                  calibration_samples: int = 0,
-                 identification: IdentificationPlan = IdentificationPlan()) -> None:
+                 identification: IdentificationPlan = IdentificationPlan(),
+                 friction=None) -> None:
         self.model = model
         self.offsets = CurrentOffsets(calibration_samples)
         self.staircase = DAxisStaircase(identification)
@@ -316,6 +318,12 @@ class DriveController:
         self.homing_cfg = homing
         self.homings = []         # every homing move of the run: start-up, re-detections
         self.homing = self._new_homing()
+        self.friction = None      # the start-up's friction run (a StartupConfig), if any
+        if friction is not None and friction.friction_identification > 0.0:
+            if not isinstance(self.core, PositionController):
+                raise ConfigError(f'startup.friction_identification needs controller.design '
+                                  f'= lq_position, not {cfg.design!r}')
+            self.friction = FrictionIdentification(friction, model, T_s)
         self.t0 = None            # measurement time of the scenario's first sample (s)
         self.resume = resume      # re-enable when a lost estimator is tracking again
         self.estimator_fault = False
@@ -387,6 +395,8 @@ class DriveController:
             return self._identify(meas, theta, x_p)
         if self.homing_active:
             return self._home(meas, theta, v_p, x_p, load)
+        if self.friction is not None and self.friction.active and not self.fault:
+            return self._identify_friction(meas, theta, v_p, x_p, load)
         if self.t0 is None:
             self.t0 = meas.t
         ref = self._reference(reference, meas.t - self.t0, x_p)
@@ -475,6 +485,19 @@ class DriveController:
             self.trip(f'start-up failed: {h.reason}')
             return dataclasses.replace(self.disabled(meas.k, h.x_ref), start_up=True)
         return self._command(meas.k, out, theta, h.x_ref, start_up=True, home_shift=h.shift)
+
+    def _identify_friction(self, meas, theta: float, v_p: float, x_p: float,
+                           load: float) -> CommandSample:
+        """A sample of the friction run; at its end the hold leaves the friction found out."""
+        f = self.friction
+        x_ref = f.step(x_p, v_p, load)
+        if not f.active and not f.ok:
+            self.trip(f'start-up failed: {f.reason}')
+            return dataclasses.replace(self.disabled(meas.k, x_ref), start_up=True)
+        if not f.active and self.hold is not None:
+            self.hold.friction_current = f.friction / self.model.force_constant
+        out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref, load)
+        return self._command(meas.k, out, theta, x_ref, start_up=True)
 
     @staticmethod
     def _command(k: int, out, theta: float, x_ref: float, **extra) -> CommandSample:

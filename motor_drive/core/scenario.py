@@ -300,7 +300,8 @@ def drive_controller(cfg: DriveConfig) -> DriveController:
                            cfg.startup if cfg.startup.homing else None,
                            resume=cfg.startup.redetect,
                            calibration_samples=calibration_samples(cfg),
-                           identification=identification_plan(cfg))
+                           identification=identification_plan(cfg),
+                           friction=cfg.startup)
 
 
 def build_blocks(cfg: DriveConfig):
@@ -402,4 +403,6 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
                 progress(trace.n - 1, n)
         plant.advance()
     trace.startup = with_homing(startup, controller.homings)
+    if controller.friction is not None and controller.friction.ok:
+        trace.friction = controller.friction.friction
     return trace

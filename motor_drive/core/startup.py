@@ -94,6 +94,17 @@ class StartupConfig:
         's', ge=0.0, le=10.0, doc='before the homing move, hold in place on the d-axis '
         'locking current: no force, so a resistance state sees R i_d apart from the EMF '
         '(beyond the thesis; issue 8)'))
+    friction_identification: float = dataclasses.field(default=0.0, metadata=spec(
+        'm', ge=0.0, le=1.0, doc='after the homing, run this stroke out and back at each of '
+        'friction_identification_speeds and fit the dry friction to the load estimate; the '
+        'field hold then leaves it out of the held force instead of controller.field_hold.'
+        'friction (core.friction_identification; 0: none; beyond the thesis, issue 8)'))
+    friction_identification_speeds: tuple[float, ...] = dataclasses.field(
+        default=(0.1, 0.05), metadata=spec(
+            'm/s', gt=0.0, le=5.0, doc='the run\'s speeds, out and back at each: with two or '
+            'more, the part of the load estimate that grows with the speed (its lag behind a '
+            'load that changes along the stroke, a viscous friction off the model\'s) is '
+            'fitted apart from the dry friction'))
     redetect: bool = dataclasses.field(default=False, metadata=spec(
         doc='a lost lock triggers a new detection once the glider is at rest (then homing '
             'again if configured) and the drive resumes'))

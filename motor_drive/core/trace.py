@@ -23,6 +23,7 @@ class Trace:
         self.startup = None     # StartupResult of the run's standstill detection, if any
         self.start_up_samples = 0   # samples of the start-up sequence (homing), not recorded
         self.redetections = []      # (sample k, StartupResult) after a lost lock
+        self.friction = None        # N: the start-up's friction run found this, if it ran
 
     def __getitem__(self, name: str) -> np.ndarray:
         a = self.data[name][:self.n]

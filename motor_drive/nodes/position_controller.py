@@ -80,6 +80,7 @@ class PositionControllerNode(Node):
         self.estimator_seen = False     # an estimator_state arrived: one was in the graph
         self.last_msgs = None         # answer to a re-sent measurement
         self.shifting = None          # command held until ~/shift or ~/hold answers
+        self.friction_logged = False  # the friction run's result is in the log
         self.diag = Diagnostics(self, self.settings.diagnostics_every)
         self.pub_cmd = self.create_publisher(VoltageCommand, 'voltage_command', LOCKSTEP)
         self.pub_dq = self.create_publisher(DqCurrents, 'dq_currents', LOCKSTEP)
@@ -105,7 +106,7 @@ class PositionControllerNode(Node):
         self.controller = drive_controller(self.cfg)
         # the latched fault, the scenario clock, a homing move and the offsets go on
         for name in ('fault', 'estimator_fault', 't0', 'homing', 'homings', 'offsets',
-                     'staircase', 'hold', 'microstep'):
+                     'staircase', 'hold', 'microstep', 'friction'):
             setattr(self.controller, name, getattr(old, name))
         self.reference = make_profile(self.cfg.reference)
         self.diag.set(self.diag.level, f're-tuned: i_max {self.cfg.controller.i_max} A, '
@@ -162,6 +163,13 @@ class PositionControllerNode(Node):
         self.est[est.k] = est
         self.try_step(est.k)
 
+    def log_friction(self) -> None:
+        """Once the start-up's friction run has ended, say what it found."""
+        f = self.controller.friction
+        if f is not None and not f.active and not self.friction_logged:
+            self.friction_logged = True
+            self.get_logger().info(f.describe())
+
     def active_reference(self):
         """The last position_command (held), or the profile (with its motion, if it has one)."""
         if self.commanded is None:
@@ -181,6 +189,7 @@ class PositionControllerNode(Node):
             cmd = self.controller.disabled(k)
         else:
             cmd = self.controller.step(meas, est, self.active_reference())
+        self.log_friction()
         if cmd.fault and self.diag.level != ERROR:
             self.diag.set(ERROR, f'output disabled: {cmd.fault}')
         elif self.diag.message.startswith('waiting'):

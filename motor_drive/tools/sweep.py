@@ -29,8 +29,9 @@ motor_drive_sweep: the thesis's multi-run experiments.
   holding     issue 8: the held step of l_hold_load (30 -> 50 mm, held 1.9 s with the load
               feed-forward and the field hold) against loads up to the force limit (47 N
               at 4 A): springs of 20 and 40 N at the target, payloads of +-20 and +-40 N,
-              the force table with friction, dry friction alone; the static error at the
-              end (issue: <= 0.3 mm) and the lock, over --seeds noise seeds (--set: an
+              the force table with friction, dry friction alone (told to the hold, or
+              found by the start-up's run out and back); the static error at the end
+              (issue: <= 0.3 mm) and the lock, over --seeds noise seeds (--set: an
               override for every run).
   efficiency  Persson §7.6.6 (H6): the HSM into a short-circuited DC motor at 500 and
               1000 rpm, the commutation angle psi from -90 to +50 deg el; the powers of
@@ -473,7 +474,8 @@ TABLE_LOAD = {'table_position': [0.03, 0.04, 0.05, 0.06],
 # put on over 50 ms as the step begins (+: against the step), the force table with dry
 # friction, dry friction alone. Dry friction two ways: the plant's tanh law, which creeps
 # under any push, and Karnopp's stick (load.stiction) with the friction told to the hold
-# (field_hold.friction)
+# (field_hold.friction); and either found by the start-up's run out and back
+# (startup.friction_identification)
 HOLDING_LOADS = {
     'no load': {},
     'spring +20 N': {'spring_k': 1000.0},
@@ -486,7 +488,10 @@ HOLDING_LOADS = {
     'the same, sticking, hold told 3 N': {**TABLE_LOAD, 'coulomb': 3.0, 'stiction': True},
     'Coulomb 10 N': {'coulomb': 10.0},
     'Coulomb 10 N, sticking, hold told 10 N': {'coulomb': 10.0, 'stiction': True},
+    'table + 3 N Coulomb, identified': {**TABLE_LOAD, 'coulomb': 3.0, 'identify': True},
+    'Coulomb 10 N, identified': {'coulomb': 10.0, 'identify': True},
 }
+FRICTION_RUN = 0.02     # m: the identified rows' stroke (out and back at 0.1 and 0.05 m/s)
 
 
 def holding_run(cfg) -> dict:
@@ -515,10 +520,13 @@ def sweep_holding(args) -> dict:
         raise ConfigError(f'--seeds {args.seeds}: at least 1')
     extra = parse_overrides(args.set)
     rows = []
-    for label, load in HOLDING_LOADS.items():
+    for label, row in HOLDING_LOADS.items():
+        load = {k: v for k, v in row.items() if k != 'identify'}
         over = {'load': {'spring_k': 0.0, **load}}
         if load.get('stiction'):
             over['controller'] = {'field_hold': {'friction': load['coulomb']}}
+        if row.get('identify'):
+            over['startup'] = {'friction_identification': FRICTION_RUN}
         cfg = load_scenario(resolve_scenario('l_hold_load'), merge(over, extra),
                             profile=args.profile)
         for seed in range(cfg.run.seed, cfg.run.seed + args.seeds):
