@@ -288,14 +288,15 @@ class DriveController:
     ``calibration_samples`` the output stays off for the first samples, in which the current
     sensors' offsets are measured (core.estimation.current_offsets). With ``identification``
     (d-axis levels in A, samples) a staircase of d-axis currents follows at rest
-    (core.control.identification).
+    (core.control.identification). With ``friction_run`` (a StartupConfig) the dry friction
+    is found after the homing (core.friction_identification).
     """
 
     def __init__(self, model: MotorParams, cfg: ControllerConfig, T_s: float,
                  u_max: float, homing=None, resume: bool = False,
                  calibration_samples: int = 0,
                  identification: IdentificationPlan = IdentificationPlan(),
-                 friction=None) -> None:
+                 friction_run=None) -> None:
         self.model = model
         self.offsets = CurrentOffsets(calibration_samples)
         self.staircase = DAxisStaircase(identification)
@@ -318,12 +319,12 @@ class DriveController:
         self.homing_cfg = homing
         self.homings = []         # every homing move of the run: start-up, re-detections
         self.homing = self._new_homing()
-        self.friction = None      # the start-up's friction run (a StartupConfig), if any
-        if friction is not None and friction.friction_identification > 0.0:
+        self.friction = None      # the start-up's friction run (core.friction_identification)
+        if friction_run is not None:
             if not isinstance(self.core, PositionController):
                 raise ConfigError(f'startup.friction_identification needs controller.design '
                                   f'= lq_position, not {cfg.design!r}')
-            self.friction = FrictionIdentification(friction, model, T_s)
+            self.friction = FrictionIdentification(friction_run, model, T_s)
         self.t0 = None            # measurement time of the scenario's first sample (s)
         self.resume = resume      # re-enable when a lost estimator is tracking again
         self.estimator_fault = False

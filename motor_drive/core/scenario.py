@@ -295,13 +295,15 @@ def drive_estimator(cfg: DriveConfig) -> DriveEstimator:
 
 
 def drive_controller(cfg: DriveConfig) -> DriveController:
-    """The drive's controller for ``cfg``, with the start-up's homing move if configured."""
+    """The drive's controller for ``cfg``, with the start-up's homing and friction run if
+    configured."""
     return DriveController(cfg.drive_model, cfg.controller, cfg.drive_T_s, cfg.u_max,
                            cfg.startup if cfg.startup.homing else None,
                            resume=cfg.startup.redetect,
                            calibration_samples=calibration_samples(cfg),
                            identification=identification_plan(cfg),
-                           friction=cfg.startup)
+                           friction_run=cfg.startup if cfg.startup.friction_identification
+                           else None)
 
 
 def build_blocks(cfg: DriveConfig):
