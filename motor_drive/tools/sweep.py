@@ -504,7 +504,8 @@ def holding_run(cfg) -> dict:
             'last_second_max_mm': 1e3 * float(err[late].max()),
             'angle_error_max_deg_el': float(np.degrees(np.max(np.abs(
                 wrap_angle(tr['theta_hat'] - tr['theta_true']))))),
-            'lock_lost': bool(np.any(tr['status'] == 2) or not tr['enabled'][-1])}
+            'lock_lost': bool(np.any(tr['status'] == 2)),
+            'output_off': not tr['enabled'][-1]}     # a lost lock, or a refused start-up
 
 
 def sweep_holding(args) -> dict:
@@ -539,9 +540,11 @@ def sweep_holding(args) -> dict:
         runs = [r for r in rows if r['load'] == label]
         final = [r['final_error_mm'] for r in runs]
         lost = sum(r['lock_lost'] for r in runs)
+        off = sum(r['output_off'] for r in runs)
         print(f'{label:40s} final {min(final):5.2f}-{max(final):5.2f} mm, angle error max '
               f'{max(r["angle_error_max_deg_el"] for r in runs):5.1f} deg el'
-              f'{f", LOCK LOST {lost} of {len(runs)}" if lost else ""}')
+              f'{f", LOCK LOST {lost} of {len(runs)}" if lost else ""}'
+              f'{f", OUTPUT OFF {off} of {len(runs)}" if off else ""}')
     worst = max(r['final_error_mm'] for r in rows)
     print(f'largest static error over {args.seeds} seed(s): {worst:.2f} mm (issue 8: <= 0.3 mm; '
           f'thesis L-E3: 1 and 4 mm)')
