@@ -324,7 +324,8 @@ class DriveController:
             if not isinstance(self.core, PositionController):
                 raise ConfigError(f'startup.friction_identification needs controller.design '
                                   f'= lq_position, not {cfg.design!r}')
-            self.friction = FrictionIdentification(friction_run, model, T_s)
+            self.friction = FrictionIdentification(friction_run, model, T_s,
+                                                   model.force_constant * cfg.i_max)
         self.t0 = None            # measurement time of the scenario's first sample (s)
         self.resume = resume      # re-enable when a lost estimator is tracking again
         self.estimator_fault = False

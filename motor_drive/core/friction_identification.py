@@ -41,8 +41,9 @@ class FrictionIdentification:
     State: ``active`` until it ends; then ``ok``, ``reason`` and ``friction`` (N, >= 0).
     """
 
-    def __init__(self, startup, model, T_s: float) -> None:
+    def __init__(self, startup, model, T_s: float, force_limit: float) -> None:
         self.stroke = startup.friction_identification
+        self.force_limit = force_limit      # N: the loop's force at its current limit
         self.speeds = startup.friction_identification_speeds
         self.model = model
         self.T_s = T_s
@@ -85,6 +86,13 @@ class FrictionIdentification:
         if leg is None:                       # back at the start: settle, then the fit
             if self.samples >= self.n_total and self.active:
                 self._fit()
+            return x0
+        if abs(load) > self.force_limit:
+            # no load the run could move is beyond the loop's force: the estimate has lost
+            # the glider (on the real motor at a reversal, where the lock monitor missed it)
+            self.finish(False, f'friction identification: the load estimate {load:.1f} N is '
+                        f'beyond the force limit {self.force_limit:.1f} N: the estimate has '
+                        f'lost the glider')
             return x0
         n, v, out, i = leg
         velocity = direction * v if out else -direction * v

@@ -17,6 +17,7 @@ from motor_drive.tools.scenarios import resolve_scenario
 T_S = 1e-4
 # the holding sweep's table, kinked at 40 and 50 mm (N at m)
 TABLE = ([0.03, 0.04, 0.05, 0.06], [0.0, 25.0, 15.0, 30.0])
+FORCE_LIMIT = 46.9      # N: 3/2 K_m at 4 A on the ETEL motor
 
 
 def _model():
@@ -28,7 +29,8 @@ def _run(friction: float, x0: float, follows: bool = True):
     The run on an ideal loop, a first-order lag of 10 ms (1 mm behind at 0.1 m/s), and a
     load estimate that lags the true load, table + F_c sign(v), by 10 ms.
     """
-    run = FrictionIdentification(StartupConfig(friction_identification=0.02), _model(), T_S)
+    run = FrictionIdentification(StartupConfig(friction_identification=0.02), _model(), T_S,
+                                 FORCE_LIMIT)
     x, v = x0, 0.0
     while run.active:
         load = np.interp(x - 0.01 * v, *TABLE) + friction * np.sign(v)
@@ -61,6 +63,22 @@ def test_a_loop_that_does_not_follow_fails_the_start_up_with_the_reason():
     run = _run(3.0, 0.03, follows=False)
     assert not run.ok and run.friction == 0.0
     assert 'friction identification: the run kept its speed in [0, 0, 0, 0] samples' in run.reason
+
+
+def test_a_load_estimate_beyond_the_force_limit_ends_the_run_at_once():
+    """
+    The real motor's 10 N runs lost the angle at a reversal, unseen by the lock monitor, and
+    pushed 4 A the wrong way; the estimate's load then went past what 4 A can push. No load
+    the run could move is that large, so the run ends there, on that sample.
+    """
+    run = FrictionIdentification(StartupConfig(friction_identification=0.02), _model(), T_S,
+                                 FORCE_LIMIT)
+    for _ in range(100):
+        run.step(0.03, 0.0, 10.0)
+    assert run.active
+    run.step(0.03, 0.0, -47.0)
+    assert not run.active and not run.ok and run.samples == 101
+    assert 'load estimate -47.0 N is beyond the force limit 46.9 N' in run.reason
 
 
 @pytest.mark.parametrize('identify', [False, True])
