@@ -83,16 +83,16 @@ class FrictionIdentification:
         x0, direction = self.start
         leg = self._leg(self.samples)
         self.samples += 1
-        if leg is None:                       # back at the start: settle, then the fit
-            if self.samples >= self.n_total and self.active:
-                self._fit()
-            return x0
         if abs(load) > self.force_limit:
             # no load the run could move is beyond the loop's force: the estimate has lost
             # the glider (on the real motor at a reversal, where the lock monitor missed it)
             self.finish(False, f'friction identification: the load estimate {load:.1f} N is '
                         f'beyond the force limit {self.force_limit:.1f} N: the estimate has '
                         f'lost the glider')
+            return x0
+        if leg is None:                       # back at the start: settle, then the fit
+            if self.samples >= self.n_total and self.active:
+                self._fit()
             return x0
         n, v, out, i = leg
         velocity = direction * v if out else -direction * v
@@ -105,7 +105,7 @@ class FrictionIdentification:
         rows = np.array(self.rows) if self.rows else np.zeros((0, 3))
         counts = [int(np.sum(np.isclose(rows[:, 1], sense * v)))
                   for v in self.speeds for sense in (1.0, -1.0)]
-        need = min(int(0.25 * n) for n, _, _ in self.legs)   # half of a leg's middle half
+        need = min(int(0.25 * n) for n, _, _ in self.legs)   # a quarter of the shortest leg
         if min(counts) < need:
             self.finish(False, f'friction identification: the run kept its speed in '
                         f'{counts} samples of its legs (at least {need} each needed): the '
