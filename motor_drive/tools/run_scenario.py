@@ -50,6 +50,8 @@ def run_one(name: str, out_root: pathlib.Path, overrides: dict, make_plot: bool,
     extra = {'wall_time_s': wall, 'realtime_factor': simulated / wall}
     if trace.startup is not None:
         extra['startup'] = startup_summary(trace.startup, cfg.run.x0, cfg.motor.position_unit)
+    if trace.friction is not None:
+        extra['friction_found_N'] = trace.friction     # startup.friction_identification
     extra['profile'] = profile
     out = out_root / (path.stem if profile == 'exact' else f'{path.stem}.{profile}')
     return write_report(trace, out, cfg, extra, make_plot)
@@ -74,6 +76,8 @@ def main(argv=None) -> int:
             s = run_one(name, args.out, overrides, not args.no_plot, profile=args.profile)
             if s.get('startup'):
                 print(format_startup(s['startup']))
+            if 'friction_found_N' in s:
+                print(f'friction run: dry friction {s["friction_found_N"]:.2f} N')
             print(format_report(f'{s["scenario"]} (in-process, {args.profile})', s))
             print(f'  {"speed":42s} {s["realtime_factor"]:.2f} x real time')
     except ConfigError as exc:
