@@ -143,7 +143,9 @@ def from_dict(cls, data: dict, prefix: str = '', base=None):
     except TypeError as exc:
         raise ConfigError(f'{prefix or cls.__name__}: {exc}') from None
     except ConfigError as exc:
-        raise ConfigError(f'{prefix}{exc}') from None
+        # a field's own check names the field; a check across fields names its section
+        msg = str(exc)
+        raise ConfigError(msg if msg.startswith(prefix) else f'{prefix}{msg}') from None
     return obj
 
 

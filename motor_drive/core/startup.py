@@ -132,6 +132,9 @@ class StartupConfig:
             # detection to repeat
             raise ConfigError(f'startup.redetect = true needs startup.method = mam or '
                               f'pulses, not {self.method!r}')
+        if self.friction_identification and not self.friction_identification_speeds:
+            raise ConfigError('startup.friction_identification needs at least one speed in '
+                              'startup.friction_identification_speeds')
 
 
 @dataclasses.dataclass(frozen=True)

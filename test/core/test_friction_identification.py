@@ -9,6 +9,7 @@ issue's 0.3 mm static error -- not our own output.
 import numpy as np
 import pytest
 
+from motor_drive.core.errors import ConfigError
 from motor_drive.core.friction_identification import FrictionIdentification
 from motor_drive.core.scenario import load_scenario, run_in_process
 from motor_drive.core.startup import StartupConfig
@@ -63,6 +64,11 @@ def test_a_loop_that_does_not_follow_fails_the_start_up_with_the_reason():
     run = _run(3.0, 0.03, follows=False)
     assert not run.ok and run.friction == 0.0
     assert 'friction identification: the run kept its speed in [0, 0, 0, 0] samples' in run.reason
+
+
+def test_a_run_without_a_speed_is_refused():
+    with pytest.raises(ConfigError, match='needs at least one speed'):
+        StartupConfig(friction_identification=0.02, friction_identification_speeds=())
 
 
 def test_a_load_estimate_beyond_the_force_limit_ends_the_run_at_once():

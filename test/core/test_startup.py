@@ -204,3 +204,10 @@ def test_no_drive_decision_reads_the_truth(cfg, monkeypatch):
     assert not np.array_equal(lied['x_true'], honest['x_true'])     # the truth was scrambled
     for field in ('x_hat', 'u_cmd', 'enabled', 'i_dq_ref'):
         np.testing.assert_array_equal(lied[field], honest[field])
+
+
+def test_a_check_across_fields_names_its_section_once():
+    """The scenario loader prefixes a field's own message; one that names its section is kept."""
+    with pytest.raises(ConfigError) as exc:
+        load_scenario(resolve_scenario('l_hold_load'), {'startup': {'redetect': True}})
+    assert 'l_hold_load.yaml: startup.redetect = true needs' in str(exc.value)
