@@ -78,11 +78,19 @@ class EkfConfig:
         'subtracts it from the commanded voltage'))
     inverter_fade: float = dataclasses.field(default=0.1, metadata=spec(
         'A', gt=0.0, le=10.0, doc='the expected loss fades as tanh(i / this)'))
+    load_walk_moving: float = dataclasses.field(default=0.0, metadata=spec(
+        'as R1[4]', ge=0.0, le=1e6, doc='beyond the thesis: the load\'s R1 while the motor '
+        'moves (0 = R1[4] always); a payload put on during a move needs a fast walk, a held '
+        'axis a slow one'))
+    load_walk_speed: float = dataclasses.field(default=0.05, metadata=spec(
+        'm/s or rad/s', gt=0.0, le=1e4, doc='the walk is load_walk_moving from this estimated '
+        'speed on, falling linearly to R1[4] at rest'))
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if self.model == 'dq_decoupled' and self.estimate_resistance:
-            raise ConfigError('ekf.estimate_resistance needs ekf.model = stator_frame')
+        if self.model == 'dq_decoupled' and (self.estimate_resistance or self.load_walk_moving):
+            raise ConfigError('ekf.estimate_resistance and ekf.load_walk_moving need '
+                              'ekf.model = stator_frame')
         if self.estimate_resistance and self.discretisation != 'euler':
             raise ConfigError('ekf.estimate_resistance = true needs ekf.discretisation = '
                               f'euler, not {self.discretisation!r}')
@@ -221,6 +229,7 @@ class _EkfBase:
         self.T_s = T_s
         self.zoh = cfg.discretisation == 'zoh'
         self.q_diag = process_noise(cfg, T_s)
+        self.q_load_moving = self.q_diag[4] * cfg.load_walk_moving / cfg.R1[4]
         self.nis = 0.0
         self.innovation = (0.0, 0.0)
 
@@ -228,6 +237,13 @@ class _EkfBase:
     def theta_e(self) -> float:
         """Estimated electrical angle (rad), wrapped."""
         return wrap_angle(self.mp.p * self.x_list()[3])
+
+    def load_walk(self, v: float) -> float:
+        """Q of the load for the estimated speed v: Persson (6.21)'s walk, scheduled."""
+        q = self.q_diag[4]
+        if self.cfg.load_walk_moving == 0.0:
+            return q
+        return q + (self.q_load_moving - q) * min(1.0, abs(v) / self.cfg.load_walk_speed)
 
     def set_inductance(self, L: float) -> None:
         """Predict with inductance L (H) from the next sample: a measured, not a datasheet L."""
@@ -305,6 +321,7 @@ class FilterpyEkf(_EkfBase):
     def predict(self, u_ab) -> None:
         """Time update to the next sample with the voltage applied over it (V)."""
         self.kf.F = np.array(transition(self.kf.x, self.mp, self.T_s, self.zoh))
+        self.kf.Q[4, 4] = self.load_walk(self.kf.x[2])
         self.kf.x = np.array(predict_state(self.kf.x, u_ab, self.mp, self.T_s, self.zoh))
         self.kf.P = self.kf.F @ self.kf.P @ self.kf.F.T + self.kf.Q
 
@@ -392,8 +409,9 @@ class FastEkf(_EkfBase):
                  f20 * m0 + f21 * m1 + f22 * m2 + f23 * m3 + f24 * m4,
                  T * m2 + m3,
                  m4] for m0, m1, m2, m3, m4 in M]
-        for i in range(5):
+        for i in range(4):
             newP[i][i] += q[i]
+        newP[4][4] += self.load_walk(self.x[2])
         self.P = newP
         self.x = predict_state(self.x, u_ab, self.mp, self.T_s, self.zoh)
 

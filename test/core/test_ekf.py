@@ -62,10 +62,14 @@ def _reference_ekf(mp, cfg):
     return kf, step, jacobian_of_step
 
 
-@pytest.mark.parametrize('convention', ['L', 'D'])
-def test_both_filters_equal_a_reference_built_on_the_plant_model(etel, convention, rng):
-    """FastEkf and FilterpyEkf against the reference EKF above, step by step on random data."""
-    cfg = EkfConfig(convention=convention)
+@pytest.mark.parametrize('convention, walk_moving', [('L', 0.0), ('D', 0.0), ('L', 100.0)])
+def test_both_filters_equal_a_reference_built_on_the_plant_model(etel, convention,
+                                                                 walk_moving, rng):
+    """
+    FastEkf and FilterpyEkf against the reference EKF above, step by step on random data;
+    with the scheduled walk, the load's Q is 10 x R1[4] at 0.5 m/s and beyond, R1[4] at rest.
+    """
+    cfg = EkfConfig(convention=convention, load_walk_moving=walk_moving, load_walk_speed=0.5)
     filters = [FilterpyEkf(etel, cfg, T_S, 0.05), FastEkf(etel, cfg, T_S, 0.05)]
     ref, step, jacobian_of_step = _reference_ekf(etel, cfg)
     H = np.hstack([np.eye(2), np.zeros((2, 3))])
@@ -77,6 +81,8 @@ def test_both_filters_equal_a_reference_built_on_the_plant_model(etel, conventio
             f.update(z)
             np.testing.assert_allclose(f.nis, ref.y @ ref.SI @ ref.y, rtol=1e-6)
         F = jacobian_of_step(ref.x, u)
+        if walk_moving:
+            ref.Q[4, 4] = cfg.R1[4] * (1.0 + 9.0 * min(1.0, abs(ref.x[2]) / 0.5))
         ref.x = step(ref.x, u)
         ref.P = F @ ref.P @ F.T + ref.Q
         for f in filters:

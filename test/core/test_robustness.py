@@ -406,3 +406,30 @@ def test_a_hot_motor_homes_only_with_the_offsets_calibrated(calibrate):
         assert abs(tr['x_true'][-1] - tr['x_ref'][-1]) <= 1e-3
     else:
         assert lost
+
+
+@pytest.mark.parametrize('scheduled', [True, False])
+def test_a_payload_put_on_during_the_move_needs_a_load_walk_that_moves_with_the_glider(
+        scheduled):
+    """
+    40 N put on over 50 ms as the 30 -> 50 mm step begins, on the real motor, whose 4 A
+    give 45.5 N (magnets 3 % weak). With Persson's walk (10 N^2 per sample, (6.24)) the load
+    estimate lags the ramp, the estimated speed runs ahead and the angle is lost (> 90 deg el);
+    with the walk at 100 while the glider moves and 10 at rest, the lock holds and the held
+    glider ends within the issue's 0.3 mm.
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'), {
+        'load': {'spring_k': 0.0, 'step_time': 0.0, 'step_rise': 0.05, 'step_peak': 40.0,
+                 'step_level': 40.0},
+        'ekf': {'load_walk_moving': 100.0 if scheduled else 0.0}}, profile='real_motor')
+    tr = run_in_process(cfg)
+    lost = bool(np.any(tr['status'] == 2)) or _angle_error_max(tr) > 90.0
+    if scheduled:
+        assert not lost and abs(tr['x_true'][-1] - 0.05) <= 0.3e-3
+    else:
+        assert lost
+
+
+def test_a_scheduled_load_walk_is_refused_on_zhous_linear_filter():
+    with pytest.raises(ConfigError, match='load_walk_moving'):
+        load_scenario(resolve_scenario('z_sinusoid'), {'ekf': {'load_walk_moving': 100.0}})
