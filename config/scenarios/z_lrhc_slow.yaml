@@ -18,6 +18,10 @@ model_error: {K_C: 0.0}                        # the drive does not model the de
 ekf:
   R1: [15.0, 15.0, 1.0e-4, 1.0e-5, 1.0e-6]     # Persson §7.4.2
   R2: [0.05, 0.05]
+startup:
+  # the real-motor profile's power-on staircase is the sensorless drive's: it needs current
+  # loops on a held frame, and Zhou's position loop has none (the sensor gives the angle)
+  bridge_identification: 0.0
 position_sensor: {source: encoder, std: 0.003}
 controller:
   design: pid_position

@@ -33,8 +33,15 @@ ekf:
   # 1 deg); Q of speed, angle and load are not given: the smallest speed error of
   # `motor_drive_zhou filter` (0.18 rad/s rms on the speed steps)
   model: dq_decoupled
+  # the real-motor profile's sensorless drive (an R state, the power-on staircase) is not
+  # Zhou's: his filter has no R state and the position sensor gives the angle
+  estimate_resistance: false
   R1: [1.0, 1.0, 0.1, 1.0e-6, 1.0e-4]
   R2: [0.1, 0.1]
+startup:
+  # nor does the real-motor profile's power-on staircase apply: it needs current loops
+  # on a held frame, Zhou's position loop has none (the sensor gives the angle)
+  bridge_identification: 0.0
 mrps:
   enabled: true
 position_sensor:

@@ -6,7 +6,7 @@ import pytest
 
 from motor_drive.core.config import from_dict
 from motor_drive.core.errors import ConfigError
-from motor_drive.core.scenario import DriveConfig, load_scenario
+from motor_drive.core.scenario import PROFILES, DriveConfig, build_blocks, load_scenario
 from motor_drive.tools.scenarios import resolve_scenario, scenario_names
 
 
@@ -24,6 +24,13 @@ def test_every_shipped_scenario_loads():
         assert cfg.motor.name == motor.get(name[0], 'ETEL ILD 06-030')
         assert cfg.motor.kind == ('linear_pmsm' if name[0] not in motor else 'hybrid_stepper')
         assert cfg.n_samples > 0
+
+
+@pytest.mark.parametrize('profile', PROFILES)
+def test_every_shipped_scenario_builds_its_drive_on_every_profile(profile):
+    """A README command runs any scenario with --profile: each must build, not just load."""
+    for name in scenario_names():
+        build_blocks(load_scenario(resolve_scenario(name), profile=profile))
 
 
 def test_malformed_yaml_names_the_file(tmp_path):
