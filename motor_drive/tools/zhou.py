@@ -47,12 +47,12 @@ class Row:
     fc: bool = False
     lrhc: bool = False
 
-    beyond: bool = False        # not the thesis's: compensation at every speed
+    beyond: bool = False        # not the thesis's: compensation at every speed, a stiffer loop
 
     def overrides(self) -> dict:
         out = {'controller': {'pid': {'design': self.design, 'friction_compensation': self.fc}}}
         if self.beyond:
-            out['controller']['pid']['fc_threshold'] = 1e4
+            out['controller']['pid'].update(fc_threshold=1e4, bandwidth=BEYOND_BANDWIDTH)
         if not self.lrhc:
             out['position_sensor'] = ENCODER
         return out
@@ -62,7 +62,11 @@ ROWS = (Row(1, '(i) PID', 'i'), Row(2, '(ii) + speed fb', 'ii'),
         Row(3, '(iii) + speed/acc ff', 'iii'), Row(4, '(iii) + FC', 'iii', fc=True),
         Row(5, '(iv) all', 'iv'), Row(6, '(iv) + FC', 'iv', fc=True),
         Row(7, '(iii) + FC, MRPS+LRHC', 'iii', fc=True, lrhc=True),
-        Row(8, 'beyond: FC always, MRPS', 'iii', fc=True, lrhc=True, beyond=True))
+        Row(8, 'beyond: FC, 25 Hz, MRPS', 'iii', fc=True, lrhc=True, beyond=True),
+        Row(9, 'beyond: FC, 25 Hz, enc.', 'iii', fc=True, beyond=True))
+# rows 8/9: the position loop's triple pole at 25 Hz, where rows 1-7 have row 1's 15 Hz
+# (calibrated to the thesis's row 1): the sensor's LRHC residual and noise allow it
+BEYOND_BANDWIDTH = 2 * math.pi * 25.0
 
 # Zhou §5.2 / digest §6.3: the speed steps 50 ... 250 rpm (level time assumed 1 s); the
 # sinusoid of the scenario; the cubic test reconstructed (ABB's is not published): rest-to-rest
@@ -89,7 +93,7 @@ THESIS = {
 }
 # beyond the thesis (issue 10 §4): the low-cost sensor below the thesis's encoder figures
 # (rows 3/4) on the sinusoid and the cubic's running part
-THESIS[8] = {'sinusoid': (None, 1.64), 'cubic': (3.65, 1.10)}
+THESIS[8] = THESIS[9] = {'sinusoid': (None, 1.64), 'cubic': (3.65, 1.10)}
 
 # digest §6.6: the orderings a simulation should reproduce, (test, window, rows best first)
 ORDERINGS = (
@@ -174,6 +178,9 @@ def check_claims(results: dict) -> list:
         if 8 in f:
             out.append((f'beyond: row 8 on the MRPS, {test} R {f[8]:.2f} deg below the '
                         f'thesis\'s encoder {THESIS[8][test][1]:.2f}', f[8] < THESIS[8][test][1]))
+        if 9 in f:
+            out.append((f'beyond: row 8 on the MRPS within 0.1 deg of row 9 on the encoder, '
+                        f'{test} R: {abs(f[8] - f[9]):.3f} deg', abs(f[8] - f[9]) <= 0.1))
     return out
 
 

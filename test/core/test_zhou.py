@@ -228,3 +228,19 @@ def test_every_angle_source_closes_the_loop_as_its_sensor_error_predicts():
     assert by_order[0] > encoder + 0.5
     assert by_order[0] > by_order[1] > by_order[2]
     assert abs(by_order[2] - encoder) <= 0.1
+
+
+@pytest.mark.long
+def test_beyond_the_thesis_the_low_cost_sensor_runs_the_cubic_below_its_encoder_figure():
+    """
+    Rows 8/9 (design (iii), friction compensation at every speed, the loop at 25 Hz): on the
+    cubic's running part, the MRPS through LRHC below the thesis's encoder figure (rows 3/4:
+    1.11 / 1.10 deg) and within 0.1 deg of the encoder at the same tuning.
+    """
+    pp = {}
+    for n in (8, 9):
+        r = run_cell('z_sinusoid', ROWS[n - 1], 'cubic')
+        assert r['completed']
+        pp[n] = r['pp_running_deg_mech']
+    assert pp[8] < 1.10
+    assert abs(pp[8] - pp[9]) <= 0.1
