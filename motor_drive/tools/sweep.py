@@ -359,11 +359,15 @@ def lock_case(profile: str, label: str, overrides: dict) -> dict:
 
 
 def sweep_lock_monitor(args) -> dict:
+    """Every case of LOCK_CASES; ``--set`` overrides apply to every run, over the case's."""
+    from motor_drive.core.scenario import merge
+    from motor_drive.tools.run_scenario import parse_overrides
+    extra = parse_overrides(args.set)
     rows = []
     for i, (label, overrides) in enumerate(LOCK_CASES):
         print(f'\r  case {i + 1}/{len(LOCK_CASES)}: {label:32s}', end='', file=sys.stderr,
               flush=True)
-        rows.append(lock_case(args.profile, label, overrides))
+        rows.append(lock_case(args.profile, label, merge(overrides, extra)))
     print(file=sys.stderr)
     print(f'{"case":32s} {"truth":>8} {"lost at ms":>10} {"declared ms":>11}  verdict')
     for r in rows:
@@ -724,7 +728,10 @@ def main(argv=None) -> int:
     hs.add_argument('--seed', type=int, default=10)
     hs.add_argument('--estimate', choices=('table', 'atan'), default='table',
                     help='S-HSM2 look-up (default) or S-HSM1 atan2')
-    sub.add_parser('lock-monitor', help='the lock monitor\'s verdicts against the truth')
+    lm = sub.add_parser('lock-monitor', help='the lock monitor\'s verdicts against the truth')
+    lm.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
+                    help='override a config value of every case, e.g. --set '
+                         'ekf.load_walk_moving=100')
     ho = sub.add_parser('holding', help='the held step against loads up to the force limit')
     ho.add_argument('--seeds', type=int, default=1, help='noise seeds per load (default 1)')
     ho.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
