@@ -54,9 +54,10 @@ import numpy as np
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.lock_monitor import LockMonitor
 from motor_drive.core.metrics import summarise
-from motor_drive.core.scenario import load_scenario, PROFILES, run_in_process
+from motor_drive.core.scenario import load_scenario, merge, PROFILES, run_in_process
 from motor_drive.core.transforms import wrap_angle
 from motor_drive.tools.report import startup_summary
+from motor_drive.tools.run_scenario import parse_overrides
 from motor_drive.tools.scenarios import resolve_scenario
 
 __all__ = ['capture_run', 'robustness_correct', 'main', 'TABLE_6_2']
@@ -360,8 +361,6 @@ def lock_case(profile: str, label: str, overrides: dict) -> dict:
 
 def sweep_lock_monitor(args) -> dict:
     """Every case of LOCK_CASES; ``--set`` overrides apply to every run, over the case's."""
-    from motor_drive.core.scenario import merge
-    from motor_drive.tools.run_scenario import parse_overrides
     extra = parse_overrides(args.set)
     rows = []
     for i, (label, overrides) in enumerate(LOCK_CASES):
@@ -519,8 +518,6 @@ def sweep_holding(args) -> dict:
     (the table row on the real motor: 0.07-0.99 mm over three seeds). ``--set`` overrides
     apply to every run, over the row's load.
     """
-    from motor_drive.core.scenario import merge
-    from motor_drive.tools.run_scenario import parse_overrides
     if args.seeds < 1:
         raise ConfigError(f'--seeds {args.seeds}: at least 1')
     extra = parse_overrides(args.set)
