@@ -125,6 +125,9 @@
         current: 1.5
         position_std: 2.0e-05
         friction: 0.0
+        dither: 2.5
+        dither_frequency: 50.0
+        dither_time: 0.5
       microstep:
         enabled: false
         below: 40.0

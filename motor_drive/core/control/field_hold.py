@@ -17,6 +17,14 @@ friction against the motion, and the feed-forward pushes it: friction compensati
 dry friction only resists; pushing it on would keep the glider sliding (a push equal to the
 sliding friction leaves the speed as it is). So a known ``friction`` is taken out of the
 frozen force, in the direction of the last motion.
+
+Friction that sticks holds the glider wherever the approach left it, anywhere the well's pull
+stays below the breakaway force: up to friction / stiffness from the well's centre, 2.9 mm at
+10 N and 1.5 A, and on the real motor the glider sticks and slips on the approach while the
+estimate moves on. So the held force is dithered, as drives with stiction are (Armstrong-
+Helouvry, Dupont, Canudas de Wit, Automatica 30(7), 1994): a sine larger than the
+friction keeps the glider sliding into the well, and it fades out so that the glider settles
+at the centre.
 """
 
 import dataclasses
@@ -47,6 +55,13 @@ class FieldHoldConfig:
     friction: float = dataclasses.field(default=0.0, metadata=spec(
         'N or N m', ge=0.0, le=1e4,
         doc='the axis\'s dry friction, left out of the held force (it only resists at rest)'))
+    dither: float = dataclasses.field(default=2.5, metadata=spec(
+        '1', ge=0.0, le=10.0,
+        doc='amplitude of the held force\'s dither at entry, in multiples of friction'))
+    dither_frequency: float = dataclasses.field(default=50.0, metadata=spec(
+        'Hz', gt=0.0, le=1e4, doc='above the well\'s own frequency, below the current loop'))
+    dither_time: float = dataclasses.field(default=0.5, metadata=spec(
+        's', gt=0.0, le=100.0, doc='the dither fades linearly to zero over this long'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -65,6 +80,7 @@ class FieldHold:
         self.n_settle = max(1, round(cfg.settle_time / T_s))
         self.friction_current = cfg.friction / force_constant
         self.direction = 0.0        # sign of the last estimated motion faster than cfg.speed
+        self.T_s = T_s
         self.reset()
 
     def reset(self) -> None:
@@ -78,6 +94,7 @@ class FieldHold:
         """Update with sample k's reference, estimate and the loop's force current i_q (A)."""
         if self.active:
             if x_ref == self.x_ref:
+                self._dither()
                 return ''
             self.reset()
             self.x_ref = x_ref
@@ -94,5 +111,14 @@ class FieldHold:
         self.active = True
         self.position, self.theta = x_p, theta
         self.i_d_ref = c.current
-        self.i_q_ref = i_q - self.direction * self.friction_current
+        self.i_q_ref = self.i_q_held = i_q - self.direction * self.friction_current
+        self.n_held = 0
         return 'enter'
+
+    def _dither(self) -> None:
+        """The held force current, dithered by a sine that fades out (friction known only)."""
+        c = self.cfg
+        self.n_held += 1
+        t = self.n_held * self.T_s
+        amplitude = c.dither * self.friction_current * max(0.0, 1.0 - t / c.dither_time)
+        self.i_q_ref = self.i_q_held + amplitude * math.sin(2 * math.pi * c.dither_frequency * t)
