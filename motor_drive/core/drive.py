@@ -301,7 +301,7 @@ class DriveController:
         self.offsets = CurrentOffsets(calibration_samples)
         self.staircase = DAxisStaircase(identification)
         self.cfg = cfg
-        self.hold = (FieldHold(cfg.field_hold, T_s, model.force_constant)
+        self.hold = (FieldHold(cfg.field_hold, T_s, model.force_constant, cfg.i_max)
                      if cfg.field_hold.enabled else None)
         self.microstep = (Microstepper(cfg.microstep, model.p, T_s) if cfg.microstep.enabled
                           else None)

@@ -90,6 +90,26 @@ def test_the_held_force_leaves_out_the_friction_against_the_last_motion():
         assert hold.i_q_ref == pytest.approx(1.2 - math.copysign(0.5, v), abs=1e-12)
 
 
+def test_the_dither_fades_out_and_stays_within_the_current_limit():
+    """2.5 x 10 N at 50 Hz on a 2 A limit: clipped at 2 A, gone after 0.5 s."""
+    T_s, k_f = 1e-4, 11.73
+    hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s, friction=10.0),
+                     T_s, k_f, i_max=2.0)
+    hold.step(0.05, 0.04, 0.2, 0.3, 1.0)
+    while hold.step(0.05, 0.05, 1e-3, 0.3, 1.0) != 'enter':
+        pass
+    held = hold.i_q_ref
+    currents = []
+    for _ in range(6000):
+        hold.step(0.05, 0.05, 0.0, 0.3, 1.0)
+        currents.append(hold.i_q_ref)
+    currents = np.array(currents)
+    assert held == pytest.approx(1.0 - 10.0 / k_f)
+    assert currents.max() == pytest.approx(2.0) and currents.min() < held - 1.5
+    assert np.all(np.abs(currents) <= 2.0)
+    assert np.all(currents[5000:] == held)
+
+
 @pytest.mark.parametrize('told', [False, True])
 def test_against_sticking_friction_the_hold_pushes_only_the_load(told):
     """

@@ -75,8 +75,10 @@ class FieldHold:
     else ''; while ``active``, ``theta``, ``i_d_ref`` and ``i_q_ref`` are the frozen vector.
     """
 
-    def __init__(self, cfg: FieldHoldConfig, T_s: float, force_constant: float) -> None:
+    def __init__(self, cfg: FieldHoldConfig, T_s: float, force_constant: float,
+                 i_max: float = math.inf) -> None:
         self.cfg = cfg
+        self.i_max = i_max          # A: the dither stays within the loop's force current
         self.n_settle = max(1, round(cfg.settle_time / T_s))
         self.friction_current = cfg.friction / force_constant
         self.direction = 0.0        # sign of the last estimated motion faster than cfg.speed
@@ -121,4 +123,5 @@ class FieldHold:
         self.n_held += 1
         t = self.n_held * self.T_s
         amplitude = c.dither * self.friction_current * max(0.0, 1.0 - t / c.dither_time)
-        self.i_q_ref = self.i_q_held + amplitude * math.sin(2 * math.pi * c.dither_frequency * t)
+        i_q = self.i_q_held + amplitude * math.sin(2 * math.pi * c.dither_frequency * t)
+        self.i_q_ref = min(max(i_q, -self.i_max), self.i_max)
