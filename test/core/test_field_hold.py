@@ -129,15 +129,14 @@ def test_against_sticking_friction_the_hold_pushes_only_the_load(told):
 @pytest.mark.parametrize('dither', [0.0, 2.5])
 def test_a_dither_lets_a_sticking_glider_slide_into_the_fields_well(dither):
     """
-    The same step on the real motor, the friction told: the glider sticks and slips on the
-    approach while the estimate moves on, and the stick holds it 0.4 mm from the well's
-    centre, within the 2.9 mm that 10 N of breakaway allows against the well's 3.5 kN/m.
-    Dithered (2.5 x the friction at 50 Hz, fading over 0.5 s), it slides into the well and
-    ends within the issue's 0.3 mm.
+    The step against 10 N of sticking friction, told, on the real motor (l_hold_friction):
+    the glider sticks and slips on the approach while the estimate moves on, and the stick
+    holds it 0.4 mm from the well's centre, within the 2.9 mm that 10 N of breakaway allows
+    against the well's 3.5 kN/m. Dithered (2.5 x the friction at 50 Hz, fading over 0.5 s),
+    it slides into the well and ends within the issue's 0.3 mm.
     """
-    cfg = load_scenario(resolve_scenario('l_hold_load'), {
-        'run': {'duration': 0.9}, 'load': {'spring_k': 0.0, 'coulomb': 10.0, 'stiction': True},
-        'controller': {'field_hold.friction': 10.0, 'field_hold.dither': dither}},
+    cfg = load_scenario(resolve_scenario('l_hold_friction'), {
+        'run': {'duration': 0.9}, 'controller': {'field_hold.dither': dither}},
         profile='real_motor')
     tr = run_in_process(cfg)
     assert not np.any(tr['status'] == 2)
