@@ -155,11 +155,13 @@ def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, 
     Issue 8: the real-motor start (offset calibration, d-axis staircase and its turn, shortened
     here to 0.2 s, the bridge and the sensors' gains fitted in the estimator node) and a
     field hold that begins (0.2 s into the run) and ends (at 0.25 s, the next step), told to
-    the estimator by ~/hold before the sample is answered: the in-process trajectory to 1e-12.
+    the estimator by ~/hold before the sample is answered, dithering against a friction it
+    is told: the in-process trajectory to 1e-12.
     """
     cfg = load_scenario(resolve_scenario('l_hold_load'), {
         'run': {'duration': 0.27},
         'reference': {'kind': 'multi_step', 'positions': [0.03, 0.05], 'period': 0.25},
+        'controller': {'field_hold.friction': 3.0},
         'startup': {'bridge_identification_turn_time': 0.2}},
         'real_motor')
     assert cfg.startup.bridge_identification > 0 and cfg.controller.field_hold.enabled
@@ -170,6 +172,7 @@ def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, 
     local = run_in_process(cfg)
     held = local['i_dq_ref'][:, 0] == cfg.controller.field_hold.current
     assert held.any() and not held[-1]          # the hold began and ended
+    assert np.ptp(local['i_dq_ref'][held, 1]) > 1.0      # and dithered (2.5 x 3 N: +-0.64 A)
     assert graph.start_up_samples == local.start_up_samples
     for name in ('x_hat', 'R_hat', 'x_true', 'u_ab'):
         np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
