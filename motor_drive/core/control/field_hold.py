@@ -59,7 +59,8 @@ class FieldHoldConfig:
         '1', ge=0.0, le=10.0,
         doc='amplitude of the held force\'s dither at entry, in multiples of friction'))
     dither_frequency: float = dataclasses.field(default=50.0, metadata=spec(
-        'Hz', gt=0.0, le=1e4, doc='above the well\'s own frequency, below the current loop'))
+        'Hz', gt=0.0, le=1e4,
+        doc='above the well\'s own frequency (11 Hz: ETEL, 1.5 A), below the current loop'))
     dither_time: float = dataclasses.field(default=0.5, metadata=spec(
         's', gt=0.0, le=100.0, doc='the dither fades linearly to zero over this long'))
 
@@ -72,7 +73,8 @@ class FieldHold:
     The hold's state machine: following the estimate, or holding a frozen current vector.
 
     ``step`` returns 'enter' on the sample the hold begins, 'leave' on the one it ends,
-    else ''; while ``active``, ``theta``, ``i_d_ref`` and ``i_q_ref`` are the frozen vector.
+    else ''; while ``active``, ``theta``, ``i_d_ref`` and ``i_q_ref`` are the frozen vector,
+    ``i_q_ref`` dithered over the first ``dither_time`` when a friction is known.
     """
 
     def __init__(self, cfg: FieldHoldConfig, T_s: float, force_constant: float,
