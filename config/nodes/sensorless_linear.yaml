@@ -128,6 +128,7 @@
         dither: 2.5
         dither_frequency: 50.0
         dither_time: 0.5
+        dither_current: 0.0
       microstep:
         enabled: false
         below: 40.0

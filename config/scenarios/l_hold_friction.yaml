@@ -23,6 +23,7 @@ controller:
   field_hold:
     enabled: true
     friction: 10.0   # N: the axis's dry friction as the drive knows it
+    dither_current: 3.5   # A: the well 2.3 x stiffer while the dither runs
 # On the real motor, the identification's turn (as in l_hold_load): the current sensors'
 # gain error, which at rest reads as a creep of the estimate (core.control.identification).
 startup:

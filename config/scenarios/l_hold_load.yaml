@@ -20,6 +20,7 @@ controller:
   load_feedforward: true
   field_hold:
     enabled: true    # at rest, hold on a stator-fixed current vector (core.control.field_hold)
+    dither_current: 3.5   # A: the well 2.3 x stiffer while a dither runs (a friction known)
 # On the real motor (whose profile runs the power-on identification), the identification's
 # staircase turns its frame a quarter period out and back at 4 A: the current sensors' gain
 # error, which at rest reads as a creep of the estimate (core.control.identification).

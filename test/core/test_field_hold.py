@@ -46,6 +46,12 @@ def test_the_hold_needs_the_lq_design():
         load_scenario(resolve_scenario('h1'), {'controller': HOLD})
 
 
+def test_a_hold_current_beyond_the_loops_limit_is_refused():
+    with pytest.raises(ConfigError, match=r'field_hold.dither_current = 5.0 A must be <= i_max'):
+        load_scenario(resolve_scenario('l_hold_friction'),
+                      {'controller': {'field_hold.dither_current': 5.0}})
+
+
 @pytest.mark.parametrize('step', [1.0, 2.0, 4.0])
 def test_a_load_step_on_the_held_glider_moves_it_as_the_field_law_says(step):
     """
@@ -91,19 +97,24 @@ def test_the_held_force_leaves_out_the_friction_against_the_last_motion():
 
 
 def test_the_dither_fades_out_and_stays_within_the_current_limit():
-    """2.5 x 10 N at 50 Hz on a 2 A limit: clipped at 2 A, gone after 0.5 s."""
+    """
+    2.5 x 10 N at 50 Hz on a 2 A limit: clipped at 2 A, gone after 0.5 s, and the d axis on
+    the dither's 3 A until then, on the hold's 1.5 A after.
+    """
     T_s, k_f = 1e-4, 11.73
-    hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s, friction=10.0),
-                     T_s, k_f, i_max=2.0)
+    hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s, friction=10.0,
+                                     dither_current=3.0), T_s, k_f, i_max=2.0)
     hold.step(0.05, 0.04, 0.2, 0.3, 1.0)
     while hold.step(0.05, 0.05, 1e-3, 0.3, 1.0) != 'enter':
         pass
     held = hold.i_q_ref
-    currents = []
+    currents, i_d = [], []
     for _ in range(6000):
         hold.step(0.05, 0.05, 0.0, 0.3, 1.0)
         currents.append(hold.i_q_ref)
-    currents = np.array(currents)
+        i_d.append(hold.i_d_ref)
+    currents, i_d = np.array(currents), np.array(i_d)
+    assert np.all(i_d[:4998] == 3.0) and np.all(i_d[5000:] == 1.5)
     assert held == pytest.approx(1.0 - 10.0 / k_f)
     assert currents.max() == pytest.approx(2.0) and currents.min() < held - 1.5
     assert np.all(np.abs(currents) <= 2.0)
@@ -132,8 +143,9 @@ def test_a_dither_lets_a_sticking_glider_slide_into_the_fields_well(dither):
     The step against 10 N of sticking friction, told, on the real motor (l_hold_friction):
     the glider sticks and slips on the approach while the estimate moves on, and the stick
     holds it 0.4 mm from the well's centre, within the 2.9 mm that 10 N of breakaway allows
-    against the well's 3.5 kN/m. Dithered (2.5 x the friction at 50 Hz, fading over 0.5 s),
-    it slides into the well and ends within the issue's 0.3 mm.
+    against the well's 3.5 kN/m. Dithered (2.5 x the friction at 50 Hz, fading over 0.5 s,
+    on the scenario's 3.5 A well), it slides into the well and ends within the issue's
+    0.3 mm.
     """
     cfg = load_scenario(resolve_scenario('l_hold_friction'), {
         'run': {'duration': 0.9}, 'controller': {'field_hold.dither': dither}},

@@ -170,7 +170,8 @@ def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, 
     assert summary['completed'], summary['stop_reason']
     graph = read_trace(tmp_path / 'bag')
     local = run_in_process(cfg)
-    held = local['i_dq_ref'][:, 0] == cfg.controller.field_hold.current
+    hold = cfg.controller.field_hold
+    held = local['i_dq_ref'][:, 0] == hold.dither_current        # the stiffer dithered well
     assert held.any() and not held[-1]          # the hold began and ended
     assert np.ptp(local['i_dq_ref'][held, 1]) > 1.0      # and dithered (2.5 x 3 N: +-0.64 A)
     assert graph.start_up_samples == local.start_up_samples

@@ -63,6 +63,9 @@ class FieldHoldConfig:
         doc='above the well\'s own frequency (11 Hz: ETEL, 1.5 A), below the current loop'))
     dither_time: float = dataclasses.field(default=0.5, metadata=spec(
         's', gt=0.0, le=100.0, doc='the dither fades linearly to zero over this long'))
+    dither_current: float = dataclasses.field(default=0.0, metadata=spec(
+        'A', ge=0.0, le=100.0,
+        doc='d-axis locking current while the dither runs, if above current: a stiffer well'))
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -114,16 +117,24 @@ class FieldHold:
         # the force current that balances the load where the glider is now, plus the lock
         self.active = True
         self.position, self.theta = x_p, theta
-        self.i_d_ref = c.current
         self.i_q_ref = self.i_q_held = i_q - self.direction * self.friction_current
         self.n_held = 0
+        self.dithering = bool(c.dither and self.friction_current)
+        self.i_d_ref = max(c.current, c.dither_current) if self.dithering else c.current
         return 'enter'
 
     def _dither(self) -> None:
         """The held force current, dithered by a sine that fades out (friction known only)."""
+        if not self.dithering:
+            return
         c = self.cfg
         self.n_held += 1
         t = self.n_held * self.T_s
-        amplitude = c.dither * self.friction_current * max(0.0, 1.0 - t / c.dither_time)
-        i_q = self.i_q_held + amplitude * math.sin(2 * math.pi * c.dither_frequency * t)
+        fade = max(0.0, 1.0 - t / c.dither_time)
+        i_q = self.i_q_held + c.dither * self.friction_current * fade * math.sin(
+            2 * math.pi * c.dither_frequency * t)
         self.i_q_ref = min(max(i_q, -self.i_max), self.i_max)
+        if not fade:
+            # settled in the well: the stick holds the glider on the hold's own current
+            self.dithering = False
+            self.i_d_ref = c.current

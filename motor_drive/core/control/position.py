@@ -98,9 +98,10 @@ class ControllerConfig:
         hold = self.field_hold
         if hold.enabled and self.design != 'lq_position':
             raise ConfigError(f'field_hold needs design = lq_position, not {self.design!r}')
-        if hold.enabled and hold.current > self.i_max:
-            raise ConfigError(f'field_hold.current = {hold.current} A must be <= i_max = '
-                              f'{self.i_max} A')
+        for name in ('current', 'dither_current'):
+            if hold.enabled and getattr(hold, name) > self.i_max:
+                raise ConfigError(f'field_hold.{name} = {getattr(hold, name)} A must be <= '
+                                  f'i_max = {self.i_max} A')
         step = self.microstep
         if step.enabled and self.design != 'pi_speed':
             raise ConfigError(f'microstep needs design = pi_speed (the stepper), not '
