@@ -178,7 +178,7 @@ def check_claims(results: dict) -> list:
         if 8 in f:
             out.append((f'beyond: row 8 on the MRPS, {test} R {f[8]:.2f} deg below the '
                         f'thesis\'s encoder {THESIS[8][test][1]:.2f}', f[8] < THESIS[8][test][1]))
-        if 9 in f:
+        if 8 in f and 9 in f:
             out.append((f'beyond: row 8 on the MRPS within 0.1 deg of row 9 on the encoder, '
                         f'{test} R: {abs(f[8] - f[9]):.3f} deg', abs(f[8] - f[9]) <= 0.1))
     return out

@@ -95,7 +95,9 @@ class FieldHold:
         self.active = False
         self.count = 0
         self.x_ref = math.nan
-        self.position = self.theta = self.i_d_ref = self.i_q_ref = math.nan
+        self.position = self.theta = self.i_d_ref = self.i_q_ref = self.i_q_held = math.nan
+        self.n_held = 0             # samples since the hold began
+        self.dithering = False
 
     def step(self, x_ref: float, x_p: float, v_p: float, theta: float, i_q: float) -> str:
         """Update with sample k's reference, estimate and the loop's force current i_q (A)."""
@@ -118,7 +120,6 @@ class FieldHold:
         self.active = True
         self.position, self.theta = x_p, theta
         self.i_q_ref = self.i_q_held = i_q - self.direction * self.friction_current
-        self.n_held = 0
         self.dithering = bool(c.dither and self.friction_current)
         self.i_d_ref = max(c.current, c.dither_current) if self.dithering else c.current
         return 'enter'
