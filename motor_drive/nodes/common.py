@@ -1,6 +1,7 @@
 """Node plumbing shared by the suite: spin loop, diagnostics, sample-index checks."""
 
 import difflib
+import faulthandler
 import math
 import signal
 import sys
@@ -167,6 +168,9 @@ def publish_loop(pub, msg, diag: Diagnostics, patience: float = math.inf,
         delay = min(2 * delay, 0.1)
 
 
+SHUTDOWN_GRACE = 10.0          # s a node's teardown may take before it is cut short
+
+
 def make_executor(context=None):
     """Return the events executor (about 2x faster here), or the default one on older rclpy."""
     try:
@@ -207,14 +211,16 @@ def run(node_classes, args=None, executor_factory=make_executor) -> None:
     A configuration error (an invalid value, or a parameter the node does not know) ends
     the process with exit code 2 and a message naming the parameter and the node, before
     anything is published. SIGINT is re-armed first: a node started as a background job of
-    a non-interactive shell inherits it ignored, and Ctrl-C must still stop it.
+    a non-interactive shell inherits it ignored, and Ctrl-C must still stop it. SIGUSR1
+    prints every thread's Python stack to stderr (``kill -USR1 <pid>``: where a node hangs).
     """
     if not isinstance(node_classes, (list, tuple)):
         node_classes = (node_classes,)
     check_environment()
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
-    nodes = []
+    nodes, executor = [], None
     try:
         for cls in node_classes:
             try:
@@ -234,6 +240,19 @@ def run(node_classes, args=None, executor_factory=make_executor) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        _tear_down(executor, nodes)
+
+
+def _tear_down(executor, nodes, grace: float = SHUTDOWN_GRACE) -> None:
+    """
+    Stop the executor, then destroy the nodes and the context. A node asked to stop must
+    stop: should the teardown hang (DDS under load), every thread's stack goes to stderr
+    and the process exits with code 1 after ``grace`` seconds.
+    """
+    faulthandler.dump_traceback_later(grace, exit=True)
+    if executor is not None:
+        executor.shutdown()
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
+    faulthandler.cancel_dump_traceback_later()

@@ -167,13 +167,15 @@ def _alive(pid: int) -> bool:
 
 
 def trial_shell(domain_id: int, scratch: pathlib.Path, run=None, timeout: float = 900.0) -> dict:
-    """Hand start from a non-interactive shell (background jobs), then SIGINT to each node."""
+    """Hand start from a non-interactive shell (background jobs), then SIGINT to each node.
+    Each node's stderr goes to ``scratch/<node>.log``; a node that outlives its SIGINT is
+    named, with the Python stack it printed on SIGUSR1."""
     params = scratch / 'params.yaml'              # the shipped file, ``run`` values changed
     data = yaml.safe_load(SHIPPED_PARAMS.read_text())
     data['/**']['ros__parameters']['run'].update(run or {'duration': 0.02})
     params.write_text(yaml.safe_dump(data))
-    jobs = ' '.join(f'"{executable(n)}" --ros-args --params-file "{params}" &'
-                    for n in LAUNCH_NODES)
+    jobs = ' '.join(f'"{executable(n)}" --ros-args --params-file "{params}" '
+                    f'2> "{scratch / n}.log" &' for n in LAUNCH_NODES)
     shell = subprocess.Popen(['bash', '-c', f'{jobs} wait'], env=ros_environment(domain_id),
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                              start_new_session=True)
@@ -190,12 +192,34 @@ def trial_shell(domain_id: int, scratch: pathlib.Path, run=None, timeout: float 
         t_stop = time.monotonic()
         left = wait_gone(pids, 30.0)
         if left and not why:
-            why = f'{len(left)} node(s) ignored SIGINT'
+            why = f'{len(left)} node(s) ignored SIGINT: ' + _stuck(left, scratch)
         return {'ok': not why, 'why': why, 'seconds': seconds,
                 'stop_s': time.monotonic() - t_stop}
     finally:
         watcher.close()
         stop([shell])
+
+
+def _stuck(pids, scratch: pathlib.Path) -> str:
+    """Name each stuck node and append the stacks it prints on SIGUSR1 (nodes.common.run)."""
+    names = []
+    for pid in pids:
+        name = next((pathlib.Path(a).name for a in _cmdline(pid)
+                     if pathlib.Path(a).name in LAUNCH_NODES), '?')
+        names.append(f'{name} (pid {pid})')
+        os.kill(pid, signal.SIGUSR1)
+    time.sleep(1.0)                                 # faulthandler writes at once
+    logs = [f'--- {n}.log ---\n' + (scratch / f'{n}.log').read_text()[-4000:]
+            for n in LAUNCH_NODES if (scratch / f'{n}.log').exists()]
+    return ', '.join(names) + '\n' + '\n'.join(logs)
+
+
+def _cmdline(pid: int) -> list:
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as f:
+            return [a.decode() for a in f.read().split(b'\0') if a] or ['?']
+    except OSError:
+        return ['?']
 
 
 def trial_ctrl_c(domain_id: int, scratch: pathlib.Path, inherited_ignored: bool,
