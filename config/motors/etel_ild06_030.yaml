@@ -12,6 +12,11 @@ motor:
   pole_period: 0.032   # m
   x_min: 0.0       # m
   x_max: 0.2       # m
+monitor:
+  # from 0.2 m/s the EMF (1.6 V) is above what the bridge's dead time and drop leave of
+  # the voltage (1.8 V per leg uncompensated): there the innovation is weighed against the
+  # speed (core/lock_monitor.py)
+  angle_bound_speed: 0.2   # m/s
 
 # Magnetic Anisotropy Method front end of this motor (Persson §5.4, signal model (5.18)).
 # Not measured in the thesis: amplitudes chosen so that the simulated stroke scan has the

@@ -83,6 +83,8 @@
       v_max: 500.0
       travel_margin: 0.01
       observable_speed: 3.0
+      angle_bound: 74.0
+      angle_bound_speed: 0.0
     controller:
       Q1:
       - 62.1

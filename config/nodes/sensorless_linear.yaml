@@ -84,6 +84,8 @@
       v_max: 4.0
       travel_margin: 0.01
       observable_speed: 0.02
+      angle_bound: 74.0
+      angle_bound_speed: 0.2
     controller:
       Q1:
       - 62.1

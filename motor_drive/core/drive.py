@@ -94,6 +94,7 @@ class DriveEstimator:
         self._id_start = None     # (x_hat m, its 1-sigma m, theta_e rad) when the steps began
         self.identified = ''      # what the identification found, in words, once it has
         self.ekf = make_ekf(model, ekf, T_s, x0, x0_std)
+        self.T_s = T_s
         self.monitor = LockMonitor(monitor, model.x_min, model.x_max)
         self.homing_pending = homing
         self.upset = None     # (sample k, dx in m): displace the estimate there (tests)
@@ -262,8 +263,9 @@ class DriveEstimator:
         self.ekf.update(meas.i_ab, rows)
         x = self.ekf.x_list()
         # while the staircase runs, the model it identifies is not yet the EKF's: no verdict
+        per_speed = self.T_s * self.ekf.mp.K_m / self.ekf.mp.L
         fault = (self.monitor.fault if identifying else
-                 self.monitor.check(self.ekf.innovation, x[2], x[3]))
+                 self.monitor.check(self.ekf.innovation, x[2], x[3], per_speed))
         if self.sensor is not None:
             fault = fault or self.sensor.fault
         est = EstimateSample(

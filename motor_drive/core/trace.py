@@ -8,6 +8,7 @@ __all__ = ['Trace', 'FIELDS']
 FIELDS = {
     't': 1, 'i_abc_meas': 3, 'u_ab': 2, 'x_true': 1, 'v_true': 1, 'theta_true': 1,
     'i_ab_true': 2, 'load_true': 1, 'temperature_true': 1, 'x_hat': 5, 'R_hat': 1,
+    'L_hat': 1,
     'theta_hat': 1, 'innovation': 2, 'nis': 1, 'status': 1,
     'x_ref': 1, 'u_cmd': 2, 'enabled': 1, 'i_dq': 2, 'i_dq_ref': 2,
     'encoder': 1, 'mrps': 1, 'x_sensor': 1,
@@ -49,6 +50,7 @@ class Trace:
         d['innovation'][i] = est.innovation
         d['nis'][i] = est.nis
         d['R_hat'][i] = est.resistance
+        d['L_hat'][i] = est.inductance
         d['x_sensor'][i] = est.sensor_position
         d['status'][i] = est.status
         d['x_ref'][i] = cmd.position_ref

@@ -115,6 +115,7 @@ def read_trace(path, namespace: str = '') -> Trace:
         d['theta_hat'][i], d['nis'][i], d['status'][i] = e.theta_e, e.nis, e.status
         d['innovation'][i] = e.innovation
         d['R_hat'][i] = e.resistance
+        d['L_hat'][i] = e.inductance
         d['x_sensor'][i] = e.sensor_position
         d['x_ref'][i] = dq.position_ref
         d['u_cmd'][i] = c.u_ab

@@ -327,8 +327,9 @@ def first_declaration(trace, cfg) -> float:
     """Time at which the drive's lock monitor would first declare the lock lost; NaN if never."""
     monitor = LockMonitor(cfg.monitor, cfg.drive_model.x_min, cfg.drive_model.x_max)
     x = trace['x_hat']
+    per_speed = cfg.drive_T_s * cfg.drive_model.K_m / trace['L_hat']
     for k, (y, t) in enumerate(zip(trace['innovation'], trace['t'])):
-        if monitor.check(tuple(y), x[k, 2], x[k, 3]):
+        if monitor.check(tuple(y), x[k, 2], x[k, 3], per_speed[k]):
             return float(t)
     return math.nan
 
