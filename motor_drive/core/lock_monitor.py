@@ -100,8 +100,12 @@ class LockMonitor:
             self.fault = 'estimate is not finite'
         elif (self.innovation_rms > self.cfg.innovation_max
               and self.innovation_rms > self._angle_bound(per_speed)):
+            bound = self._angle_bound(per_speed)
+            at_speed = (f' and > {bound:.2f} A, a {self.cfg.angle_bound:g} deg el error at '
+                        f'{self.speed_rms:.2f} m/s rms' if bound else '')
             self.fault = (f'current innovation {self.innovation_rms:.2f} A rms > '
-                          f'{self.cfg.innovation_max} A: angle estimate inconsistent')
+                          f'{self.cfg.innovation_max} A{at_speed}: angle estimate '
+                          'inconsistent')
         elif abs(v_p) > self.cfg.v_max:
             self.fault = f'speed estimate {v_p:.2f} m/s beyond {self.cfg.v_max} m/s'
         elif self.travel_check and not self.x_min <= x_p <= self.x_max:
