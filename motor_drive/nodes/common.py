@@ -5,6 +5,7 @@ import faulthandler
 import math
 import signal
 import sys
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -220,6 +221,8 @@ def run(node_classes, args=None, executor_factory=make_executor) -> None:
     signal.signal(signal.SIGINT, signal.default_int_handler)
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
+    threading.Thread(target=_end_once_shut_down, args=(rclpy.get_default_context(),),
+                     name='shutdown watchdog', daemon=True).start()
     nodes, executor = [], None
     try:
         for cls in node_classes:
@@ -241,6 +244,18 @@ def run(node_classes, args=None, executor_factory=make_executor) -> None:
         pass
     finally:
         _tear_down(executor, nodes)
+
+
+def _end_once_shut_down(context, grace: float = SHUTDOWN_GRACE, poll: float = 0.5) -> None:
+    """
+    Watchdog thread: once ``context`` is shut down (rclpy's own SIGINT/SIGTERM handler does
+    that in C, whatever the main thread is doing), the process has ``grace`` seconds to end;
+    then every thread's stack goes to stderr and it exits with code 1. This covers a main
+    thread that never sees its KeyboardInterrupt as well as a teardown that hangs.
+    """
+    while context.ok():
+        time.sleep(poll)
+    faulthandler.dump_traceback_later(grace, exit=True)
 
 
 def _tear_down(executor, nodes, grace: float = SHUTDOWN_GRACE) -> None:

@@ -1,6 +1,7 @@
 """
-A node asked to stop stops (nodes.common.run): SIGINT ends it with code 0, a teardown that
-hangs is cut short with the stack on stderr, and SIGUSR1 shows where a running node is.
+A node asked to stop stops (nodes.common.run): SIGINT ends it with code 0; a node that
+hangs after SIGINT, in a callback or in its teardown, is cut short with its stack on stderr;
+SIGUSR1 shows where a running node is.
 CI, 2026-12-18: one of four hand-started nodes outlived its SIGINT by 30 s, and nothing
 said which or where; not reproduced in 102 trials since, hence the two diagnostics.
 """
@@ -27,6 +28,45 @@ class Stuck(Node):
 rclpy.init()
 common._tear_down(None, [Stuck('stuck')], grace=1.0)
 '''
+
+
+SWALLOWED_SIGINT = '''
+import time
+from rclpy.node import Node
+from motor_drive.nodes import common
+
+class Swallow(Node):
+    def __init__(self):
+        super().__init__('swallow')
+        self.create_timer(0.05, self.block)
+
+    def block(self):
+        print('blocking', flush=True)
+        while True:
+            try:
+                time.sleep(3600)
+            except KeyboardInterrupt:
+                pass
+
+common.run(Swallow)
+'''
+
+
+def test_a_node_that_never_returns_from_a_callback_still_ends_after_sigint(domain_id):
+    """rclpy's own handler shuts the context down; the watchdog thread then gives it 10 s."""
+    proc = subprocess.Popen([sys.executable, '-c', SWALLOWED_SIGINT],
+                            env=ros_environment(domain_id), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == 'blocking'   # blocks until the callback runs
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 1, err
+        assert 'in block' in err, err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
 
 
 def test_a_teardown_that_hangs_is_cut_short_with_its_stack(domain_id):
