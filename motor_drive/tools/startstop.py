@@ -193,8 +193,11 @@ def trial_shell(domain_id: int, scratch: pathlib.Path, run=None, timeout: float 
         left = wait_gone(pids, 30.0)
         if left and not why:
             why = f'{len(left)} node(s) ignored SIGINT: ' + _stuck(left, scratch)
+        # nodes that hung after SIGINT and were ended by their watchdog (nodes.common.run)
+        cut = [n for n in LAUNCH_NODES if (scratch / f'{n}.log').exists()
+               and 'Timeout (' in (scratch / f'{n}.log').read_text()]
         return {'ok': not why, 'why': why, 'seconds': seconds,
-                'stop_s': time.monotonic() - t_stop}
+                'stop_s': time.monotonic() - t_stop, 'cut_short': cut}
     finally:
         watcher.close()
         stop([shell])
@@ -297,6 +300,9 @@ def main(argv=None) -> int:
                 if values:
                     line += (f'; {what} median {statistics.median(values):.2f} s, '
                              f'worst {max(values):.2f} s')
+            cut = sum(bool(r.get('cut_short')) for r in results)
+            if cut:
+                line += f'; {cut} ended by the shutdown watchdog (a node hung after SIGINT)'
             print(line, flush=True)
     return 1 if failed else 0
 

@@ -10,6 +10,7 @@ import signal
 import subprocess
 import threading
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -75,6 +76,8 @@ def test_hand_started_nodes_start_and_stop_on_sigint(domain_id, tmp_path):
     """Four background jobs of a non-interactive shell (SIGINT inherited ignored)."""
     r = startstop.trial_shell(domain_id, tmp_path, {'duration': 0.02, 'x0': 0.01})
     assert r['ok'], r['why']
+    for name in r['cut_short']:         # it stopped, but only by its watchdog: say where
+        warnings.warn(f'{name} hung after SIGINT:\n' + (tmp_path / f'{name}.log').read_text())
 
 
 def test_ctrl_c_stops_the_suite_with_sigint_inherited_ignored(domain_id, tmp_path):
