@@ -169,7 +169,7 @@ def publish_loop(pub, msg, diag: Diagnostics, patience: float = math.inf,
         delay = min(2 * delay, 0.1)
 
 
-SHUTDOWN_GRACE = 10.0          # s a node's teardown may take before it is cut short
+SHUTDOWN_GRACE = 10.0          # s a node may take to end once asked to, before it is cut short
 
 
 def make_executor(context=None):
