@@ -96,11 +96,10 @@ class LockMonitor:
         self.speed_rms = math.sqrt(self._v2)
         if self.fault:
             return self.fault
+        bound = self._angle_bound(per_speed)
         if not all(math.isfinite(v) for v in (*innovation, v_p, x_p)):
             self.fault = 'estimate is not finite'
-        elif (self.innovation_rms > self.cfg.innovation_max
-              and self.innovation_rms > self._angle_bound(per_speed)):
-            bound = self._angle_bound(per_speed)
+        elif self.innovation_rms > max(self.cfg.innovation_max, bound):
             at_speed = (f' and > {bound:.2f} A, a {self.cfg.angle_bound:g} deg el error at '
                         f'{self.speed_rms:.2f} m/s rms' if bound else '')
             self.fault = (f'current innovation {self.innovation_rms:.2f} A rms > '

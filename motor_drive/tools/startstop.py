@@ -194,8 +194,7 @@ def trial_shell(domain_id: int, scratch: pathlib.Path, run=None, timeout: float 
         if left and not why:
             why = f'{len(left)} node(s) ignored SIGINT: ' + _stuck(left, scratch)
         # nodes that hung after SIGINT and were ended by their watchdog (nodes.common.run)
-        cut = [n for n in LAUNCH_NODES if (scratch / f'{n}.log').exists()
-               and 'Timeout (' in (scratch / f'{n}.log').read_text()]
+        cut = [n for n in LAUNCH_NODES if 'Timeout (' in _log(scratch, n)]
         return {'ok': not why, 'why': why, 'seconds': seconds,
                 'stop_s': time.monotonic() - t_stop, 'cut_short': cut}
     finally:
@@ -212,9 +211,14 @@ def _stuck(pids, scratch: pathlib.Path) -> str:
         names.append(f'{name} (pid {pid})')
         os.kill(pid, signal.SIGUSR1)
     time.sleep(1.0)                                 # faulthandler writes at once
-    logs = [f'--- {n}.log ---\n' + (scratch / f'{n}.log').read_text()[-4000:]
-            for n in LAUNCH_NODES if (scratch / f'{n}.log').exists()]
+    logs = [f'--- {n}.log ---\n' + _log(scratch, n)[-4000:] for n in LAUNCH_NODES]
     return ', '.join(names) + '\n' + '\n'.join(logs)
+
+
+def _log(scratch: pathlib.Path, node: str) -> str:
+    """What node ``node`` wrote to stderr in the shell trial ('' before it started)."""
+    path = scratch / f'{node}.log'
+    return path.read_text() if path.exists() else ''
 
 
 def _cmdline(pid: int) -> list:
