@@ -21,6 +21,7 @@ import numpy as np
 from motor_drive.core.ekf import EkfConfig, FastEkf, FilterpyEkf
 from motor_drive.core.motors.linear_pmsm import LinearPmsmParams
 from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.tools.processes import domain_id_arg
 from motor_drive.tools.scenarios import resolve_scenario
 
 __all__ = ['ekf_us_per_step', 'in_process_speed', 'graph_speed', 'main']
@@ -66,7 +67,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--graph-duration', type=float, default=0.6, help='simulated s per run')
-    ap.add_argument('--domain-id', type=int, default=90)
+    ap.add_argument('--domain-id', type=domain_id_arg, default=90)
     ap.add_argument('--no-graph', action='store_true')
     ap.add_argument('--json', type=pathlib.Path, help='also write the figures here')
     args = ap.parse_args(argv)

@@ -34,7 +34,8 @@ from motor_drive.core.errors import ConfigError
 from motor_drive.core.profiles import make_profile, ReferenceConfig, trapezoid_move
 from motor_drive.core.scenario import load_scenario
 from motor_drive.tools.can_figures import bus_cycles, bus_figures, tracking_figures
-from motor_drive.tools.processes import ros_environment, start_node, start_process, stop
+from motor_drive.tools.processes import (domain_id_arg, ros_environment, start_node,
+                                         start_process, stop)
 from motor_drive.tools.robot_stack import RobotStack
 from motor_drive.tools.scenarios import resolve_scenario
 
@@ -236,7 +237,7 @@ def main(argv=None) -> int:
         '\n\n')[0])
     ap.add_argument('--out', type=pathlib.Path, default=pathlib.Path('runs/can_demo'))
     ap.add_argument('--scenario', default='z_sinusoid', help='the drive behind the device')
-    ap.add_argument('--domain-id', type=int, default=None)
+    ap.add_argument('--domain-id', type=domain_id_arg, default=None)
     ap.add_argument('--sync-bench', type=float, metavar='SECONDS', default=0.0,
                     help='instead: SYNC free-running at 1 kHz against an ideal axis')
     args = ap.parse_args(argv)

@@ -3,6 +3,7 @@ Node processes of the suite and the tests: loopback ROS environment, own session
 the life of their parent, stopped in stages (ROS_SETUP.md, "Processes and signals").
 """
 
+import argparse
 import ctypes
 import os
 import signal
@@ -12,9 +13,17 @@ import time
 
 from motor_drive.nodes.dds import dds_defaults
 
-__all__ = ['ros_environment', 'start_process', 'start_node', 'stop']
+__all__ = ['domain_id_arg', 'ros_environment', 'start_process', 'start_node', 'stop']
 
 _PR_SET_PDEATHSIG = 1
+
+
+def domain_id_arg(text: str) -> int:
+    """argparse type of ``--domain-id``: Fast DDS derives its ports from it, up to 232."""
+    value = int(text)
+    if not 0 <= value <= 232:
+        raise argparse.ArgumentTypeError(f'ROS_DOMAIN_ID must be within 0..232, got {value}')
+    return value
 
 
 def ros_environment(domain_id=None) -> dict:

@@ -118,6 +118,9 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     Returns {'completed', 'reason', 'samples_per_s', 'messages'}. The bag is closed in
     every case (end of run, dead node, timeout, Ctrl-C), so what was recorded stays readable.
 
+    ``start_processes()`` returns the running nodes: ``dead()`` gives (name, returncode,
+    the ROS node names it hosted) of one that exited, or None; ``stop()`` ends them all.
+
     ``stall_timeout``: wall seconds without a new sample before the run is stopped as
     stalled (progress, not a total: a loaded machine runs slower, never wrongly).
     ``timeout``: an optional limit on the whole run.
@@ -159,7 +162,7 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     procs = None
-    completed, reason = False, ''
+    completed, reason, gone = False, '', ()
     t_start = t_progress = time.monotonic()
     seen_k = -1
     t_print = 0.0
@@ -192,7 +195,8 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
                 break
             dead = procs.dead()
             if dead:
-                reason = f'node {dead[0]} exited with code {dead[1]} at sample {state["k"] + 1}'
+                name, code, gone = dead
+                reason = f'node {name} exited with code {code} at sample {state["k"] + 1}'
                 break
             if state['k'] != seen_k or start_future is None:
                 seen_k, t_progress = state['k'], now
@@ -216,7 +220,9 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
         rate = _rate(state, time.monotonic())
         target, seen, t_moved = state['k'], dict(last_k), time.monotonic()
         spinner = spinner or BackgroundSpin(executor)
-        while min(last_k.values()) < target and time.monotonic() - t_moved < stall_timeout:
+        waiting = live_topics(node, last_k, gone)
+        while (any(last_k[t] < target for t in waiting)
+               and time.monotonic() - t_moved < stall_timeout):
             spinner.wait(0.05)
             if last_k != seen:
                 seen, t_moved = dict(last_k), time.monotonic()
@@ -244,6 +250,17 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
             print(file=sys.stderr)
     return {'completed': completed, 'reason': reason, 'samples_per_s': rate,
             'messages': writer.count, **info}
+
+
+def live_topics(node, topics, gone) -> list:
+    """
+    Return the ``topics`` that a node not named in ``gone`` publishes.
+
+    What a killed node sent and the recorder has not acknowledged is gone with its writer's
+    history (reliable, keep-all): waiting for it would only run into the stall timeout.
+    """
+    return [t for t in topics
+            if any(i.node_name not in gone for i in node.get_publishers_info_by_topic(t))]
 
 
 def _rate(state, now) -> float:

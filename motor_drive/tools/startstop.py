@@ -31,7 +31,7 @@ import yaml
 
 from motor_drive.nodes.dds import check_environment
 from motor_drive.nodes.graph import LAUNCH_NODES, uses_sim_time
-from motor_drive.tools.processes import ros_environment, stop
+from motor_drive.tools.processes import domain_id_arg, ros_environment, stop
 
 __all__ = ['executable', 'launch_arguments', 'Watcher', 'trial_launch', 'trial_shell',
            'trial_ctrl_c', 'children', 'wait_gone', 'main']
@@ -278,7 +278,7 @@ def main(argv=None) -> int:
     ap.add_argument('--runs', type=int, default=20, help='repetitions of each trial')
     ap.add_argument('--trials', nargs='+', default=['launch', 'shell', 'ctrl-c'],
                     choices=['launch', 'shell', 'ctrl-c'])
-    ap.add_argument('--domain-id', type=int, default=90, help='first ROS_DOMAIN_ID used')
+    ap.add_argument('--domain-id', type=domain_id_arg, default=90, help='first ROS_DOMAIN_ID used')
     args = ap.parse_args(argv)
     kinds = {'launch': [lambda d, s: trial_launch(d, s)],
              'shell': [lambda d, s: trial_shell(d, s)],

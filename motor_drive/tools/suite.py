@@ -10,6 +10,7 @@ SIGKILL) and close the bag.
 """
 
 import argparse
+import faulthandler
 import os
 import pathlib
 import shutil
@@ -23,7 +24,7 @@ from motor_drive.core.config import to_dict
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import DriveConfig, load_scenario, PROFILES
 from motor_drive.nodes.graph import uses_sim_time
-from motor_drive.tools.processes import ros_environment, start_node, stop
+from motor_drive.tools.processes import domain_id_arg, ros_environment, start_node, stop
 from motor_drive.tools.scenarios import resolve_scenario
 
 __all__ = ['NODES', 'run_suite', 'main', 'ros_environment', 'write_params']
@@ -157,10 +158,10 @@ class Processes:
                                           stdout=log, stderr=subprocess.STDOUT)
 
     def dead(self):
-        """Return (name, returncode) of a node that exited, or None."""
+        """Return (name, returncode, its ROS nodes) of a process that exited, or None."""
         for name, p in self.procs.items():
             if p.poll() is not None:
-                return name, p.returncode
+                return name, p.returncode, NODES if name == 'composed' else (name,)
         return None
 
     def stop(self) -> None:
@@ -217,12 +218,13 @@ def main(argv=None) -> int:
     # a background job of a non-interactive shell inherits SIGINT ignored: re-arm it, so
     # Ctrl-C (or kill -INT) stops the run and closes the bag
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    faulthandler.register(signal.SIGUSR1, all_threads=True)   # kill -USR1: where it waits
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenario', nargs='?', default='l_e2_startup',
                     help='scenario name in config/scenarios/ or a YAML path '
                          '(default l_e2_startup: MAM start-up, then L-E2)')
     ap.add_argument('--out', type=pathlib.Path, help='output directory (default runs/<name>)')
-    ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: own, per run)')
+    ap.add_argument('--domain-id', type=domain_id_arg, help='ROS_DOMAIN_ID (default: own, per run)')
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     ap.add_argument('--realtime-rate', type=float, default=1000.0,
                     help='samples per wall second in real-time mode')

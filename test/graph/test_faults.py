@@ -194,6 +194,16 @@ def test_invalid_parameter_stops_the_node_with_its_name(domain_id):
     assert 'ekf.R2' in out and '-1.0' in out
 
 
+def test_a_domain_id_beyond_fast_dds_ports_is_refused_before_anything_starts(tmp_path):
+    """Fast DDS's ports are 7400 + 250 id + ...: 233 is past 65535, and it only logs that."""
+    p = subprocess.run([sys.executable, '-m', 'motor_drive.tools.suite', 'l_e2', '--out',
+                        str(tmp_path / 'run'), '--domain-id', '233'],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert 'ROS_DOMAIN_ID must be within 0..232, got 233' in p.stderr
+    assert not (tmp_path / 'run').exists()
+
+
 def test_malformed_params_file_is_refused(domain_id, tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('/**:\n  ros__parameters:\n    motor: {R: [1, \n')
@@ -223,22 +233,32 @@ def _start_long_suite(out, domain_id):
 
 
 def _finish(suite) -> str:
+    """Return the suite's output once it ended; a suite still running after 60 s fails."""
     try:
         text, _ = suite.communicate(timeout=60)
-    finally:
-        if suite.poll() is None:
-            os.killpg(suite.pid, signal.SIGKILL)
-            suite.communicate()
+    except subprocess.TimeoutExpired:
+        os.kill(suite.pid, signal.SIGUSR1)          # its threads' stacks, into the failure
+        time.sleep(1.0)
+        os.killpg(suite.pid, signal.SIGKILL)
+        text, _ = suite.communicate()
+        raise AssertionError(f'the suite did not end within 60 s:\n{text[-6000:]}')
     return text
 
 
 def test_killed_node_stops_the_run_and_keeps_the_bag(domain_id, tmp_path):
-    """kill -9 of the estimator mid-run: the suite names it, stops, and the bag reads."""
+    """
+    kill -9 of the estimator mid-run while the recorder lags behind the loop: the suite
+    names it, stops, and the bag reads. (CI, stop 32: the recorder waited for the dead
+    writer's last samples until the test gave up.)
+    """
     out = tmp_path / 'run'
     suite = _start_long_suite(out, domain_id)
     pgrep = subprocess.run(['pgrep', '-f', f'motor_drive.nodes.ekf_estimator.*{out}'],
                            capture_output=True, text=True)
+    os.kill(suite.pid, signal.SIGSTOP)       # the recorder falls behind, as a starved one does
+    time.sleep(5.0)
     os.kill(int(pgrep.stdout.split()[0]), signal.SIGKILL)
+    os.kill(suite.pid, signal.SIGCONT)
     text = _finish(suite)
     assert suite.returncode == 1
     assert 'node ekf_estimator exited with code -9' in text
