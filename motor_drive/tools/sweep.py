@@ -50,6 +50,7 @@ import pathlib
 import sys
 
 import numpy as np
+from scipy.signal import lfilter
 
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.lock_monitor import LockMonitor
@@ -334,6 +335,13 @@ def first_declaration(trace, cfg) -> float:
     return math.nan
 
 
+def innovation_rms(trace, samples: int) -> np.ndarray:
+    """The lock monitor's filtered innovation magnitude (A rms) at every sample."""
+    a = 1.0 / samples
+    power = np.sum(trace['innovation'] ** 2, axis=1)
+    return np.sqrt(lfilter([a], [1.0, a - 1.0], power))
+
+
 def lock_case(profile: str, label: str, overrides: dict) -> dict:
     """
     Run one case with the monitor's bounds lifted (it cannot trip, so the run shows what
@@ -350,6 +358,10 @@ def lock_case(profile: str, label: str, overrides: dict) -> dict:
     t_declared = first_declaration(tr, c)
     kind = ('lost' if len(lost) else
             'correct' if s['final_position_error_mm'] <= 2.0 else 'poor')
+    # what a bound on the innovation alone has to separate: its peak in a run, and in
+    # the 20 ms after the angle passed 90 deg el
+    rms = innovation_rms(tr, c.monitor.innovation_samples)
+    window = (tr['t'] >= t90) & (tr['t'] <= t90 + LOCK_DEADLINE)
     verdict = {'correct': 'ok' if math.isnan(t_declared) else 'false alarm',
                'lost': ('missed' if math.isnan(t_declared) else
                         'late' if t_declared > t90 + LOCK_DEADLINE else 'ok'),
@@ -357,7 +369,9 @@ def lock_case(profile: str, label: str, overrides: dict) -> dict:
     return {'case': label, 'truth': kind, 'angle_lost_at_s': t90,
             'declared_at_s': t_declared, 'verdict': verdict,
             'final_error_mm': s['final_position_error_mm'],
-            'angle_error_max_deg_el': s['angle_error_max_deg_el']}
+            'angle_error_max_deg_el': s['angle_error_max_deg_el'],
+            'innovation_rms_max_A': float(rms.max()),
+            'innovation_rms_after_loss_A': float(rms[window].max()) if len(lost) else math.nan}
 
 
 def sweep_lock_monitor(args) -> dict:
@@ -380,9 +394,31 @@ def sweep_lock_monitor(args) -> dict:
           f'{kinds["lost"]} lose the angle (> 90 deg el): {count["missed"]} never declared, '
           f'{count["late"]} declared later than {1e3 * LOCK_DEADLINE:.0f} ms '
           f'({kinds["poor"]} neither)')
+    overlap = separation(rows)
+    if overlap:
+        print(overlap)
     return {'profile': args.profile, 'runs': rows, 'truth': kinds, 'verdicts': count,
+            'separation': overlap,
             'requirement': 'no false alarm in a run that ends in correct motion; every loss '
                            'beyond 90 deg el declared within 20 ms (issue 8)'}
+
+
+def separation(rows) -> str:
+    """
+    Whether a bound on the innovation alone could judge every case: the largest 20 ms rms
+    of a run that ends in correct motion against the smallest peak within 20 ms of a loss.
+    """
+    correct = [r for r in rows if r['truth'] == 'correct']
+    lost = [r for r in rows if r['truth'] == 'lost']
+    if not correct or not lost:
+        return ''
+    high = max(correct, key=lambda r: r['innovation_rms_max_A'])
+    low = min(lost, key=lambda r: r['innovation_rms_after_loss_A'])
+    verdict = ('no fixed bound separates them' if low['innovation_rms_after_loss_A'] <=
+               high['innovation_rms_max_A'] else 'a fixed bound between them separates them')
+    return (f'innovation (20 ms rms): up to {high["innovation_rms_max_A"]:.2f} A in a run that '
+            f'ends in correct motion ({high["case"]}), {low["innovation_rms_after_loss_A"]:.2f} '
+            f'A at most in the 20 ms after a loss ({low["case"]}): {verdict}')
 
 
 # Persson Table 7.3 (p. 175): stability interval in % (R, J: the motor's; others: the model's)
