@@ -254,11 +254,14 @@ def record(bag_path, n_samples: int, start_processes, progress: bool = True,
 
 def live_topics(node, topics, gone) -> list:
     """
-    Return the ``topics`` that a node not named in ``gone`` publishes.
+    Return the ``topics`` that a node not named in ``gone`` publishes (all of them when
+    none is gone: a run that ended waits for every sample, from whichever writer).
 
     What a killed node sent and the recorder has not acknowledged is gone with its writer's
     history (reliable, keep-all): waiting for it would only run into the stall timeout.
     """
+    if not gone:
+        return list(topics)
     return [t for t in topics
             if any(i.node_name not in gone for i in node.get_publishers_info_by_topic(t))]
 
