@@ -217,7 +217,11 @@ def run(node_classes, args=None, executor_factory=make_executor) -> None:
     """
     if not isinstance(node_classes, (list, tuple)):
         node_classes = (node_classes,)
-    check_environment()
+    try:
+        check_environment()
+    except ConfigError as exc:
+        print(f'{node_classes[0].__name__}: {exc}', file=sys.stderr)
+        raise SystemExit(2)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)

@@ -15,8 +15,9 @@ locator only; the graph runs as fast as over shared memory (README).
 import os
 
 from motor_drive.core.config import config_dir
+from motor_drive.core.errors import ConfigError
 
-__all__ = ['dds_defaults', 'check_environment', 'PROFILE']
+__all__ = ['dds_defaults', 'check_environment', 'domain_id', 'PROFILE']
 
 PROFILE = config_dir() / 'fastdds' / 'user_data_over_udp.xml'
 
@@ -32,6 +33,22 @@ def dds_defaults(env):
     return env
 
 
+def domain_id(text: str) -> int:
+    """
+    Return ROS_DOMAIN_ID ``text`` as a number. Fast DDS's ports are 7400 + 250 id + ...:
+    beyond 232 they pass 65535, and it only logs that; so it is refused here.
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 232:
+        raise ConfigError(f'ROS_DOMAIN_ID must be within 0..232, got {text!r}')
+    return value
+
+
 def check_environment() -> None:
-    """Apply the defaults to this process, before its first rclpy context."""
+    """Apply the defaults to this process, before its first rclpy context; check its domain."""
     dds_defaults(os.environ)
+    if os.environ.get('ROS_DOMAIN_ID'):         # empty: rcl's default domain, 0
+        domain_id(os.environ['ROS_DOMAIN_ID'])

@@ -11,7 +11,8 @@ import subprocess
 import sys
 import time
 
-from motor_drive.nodes.dds import dds_defaults
+from motor_drive.core.errors import ConfigError
+from motor_drive.nodes.dds import dds_defaults, domain_id
 
 __all__ = ['domain_id_arg', 'ros_environment', 'start_process', 'start_node', 'stop']
 
@@ -19,11 +20,11 @@ _PR_SET_PDEATHSIG = 1
 
 
 def domain_id_arg(text: str) -> int:
-    """argparse type of ``--domain-id``: Fast DDS derives its ports from it, up to 232."""
-    value = int(text)
-    if not 0 <= value <= 232:
-        raise argparse.ArgumentTypeError(f'ROS_DOMAIN_ID must be within 0..232, got {value}')
-    return value
+    """argparse type of ``--domain-id`` (nodes.dds.domain_id)."""
+    try:
+        return domain_id(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def ros_environment(domain_id=None) -> dict:

@@ -23,6 +23,7 @@ import yaml
 from motor_drive.core.config import to_dict
 from motor_drive.core.errors import ConfigError
 from motor_drive.core.scenario import DriveConfig, load_scenario, PROFILES
+from motor_drive.nodes.dds import check_environment
 from motor_drive.nodes.graph import uses_sim_time
 from motor_drive.tools.processes import domain_id_arg, ros_environment, start_node, stop
 from motor_drive.tools.scenarios import resolve_scenario
@@ -238,6 +239,8 @@ def main(argv=None) -> int:
                     help='only write the nodes\' params file for the scenario and exit')
     args = ap.parse_args(argv)
     try:
+        if args.domain_id is None:
+            check_environment()            # the ROS_DOMAIN_ID the nodes would inherit
         path = resolve_scenario(args.scenario)
         overrides = {'run': {'duration': args.duration}} if args.duration else None
         cfg = load_scenario(path, overrides, args.profile)

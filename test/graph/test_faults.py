@@ -200,8 +200,16 @@ def test_a_domain_id_beyond_fast_dds_ports_is_refused_before_anything_starts(tmp
                         str(tmp_path / 'run'), '--domain-id', '233'],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2
-    assert 'ROS_DOMAIN_ID must be within 0..232, got 233' in p.stderr
+    assert "ROS_DOMAIN_ID must be within 0..232, got '233'" in p.stderr
     assert not (tmp_path / 'run').exists()
+
+
+def test_a_node_in_a_domain_beyond_fast_dds_ports_names_it_and_ends(domain_id):
+    env = {**ros_environment(domain_id), 'ROS_DOMAIN_ID': '1210'}
+    p = subprocess.run([sys.executable, '-m', 'motor_drive.nodes.ekf_estimator'],
+                       env=env, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert "EkfEstimatorNode: ROS_DOMAIN_ID must be within 0..232, got '1210'" in p.stderr
 
 
 def test_malformed_params_file_is_refused(domain_id, tmp_path):
