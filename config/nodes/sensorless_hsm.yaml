@@ -76,6 +76,7 @@
       inverter_drop: 0.0
       inverter_fade: 0.1
       load_walk_moving: 0.0
+      load_walk_friction_run: 0.0
       load_walk_speed: 0.05
     monitor:
       innovation_max: 1.0

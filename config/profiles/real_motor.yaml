@@ -35,6 +35,9 @@ linear_pmsm:
     # trade against the EMF, is fitted at power-on instead (startup.bridge_identification)
     resistance_walk: 1.0     # ohm/sqrt(s)
     resistance_walk_homing: 1.0
+    # the start-up's friction run reverses against the dry friction, a load step of twice
+    # its value, which Persson's slow walk followed too late: the angle was lost (README)
+    load_walk_friction_run: 100
   startup:
     # the drive measures its current sensors' offsets with the output off first: without
     # it the offsets above creep the angle at the homing stall when R is high (README)

@@ -71,6 +71,7 @@ class CommandSample:
     home_shift: float = None    # homing ended here: add this to the position estimate (m)
     hold: tuple = None          # field hold began here, (position m, std m), or ended: ()
     follow: tuple = None        # microstepping began here, (angle std rad el,), or ended: ()
+    friction_run: bool = None   # the start-up's friction run began here (True) or ended
 
 
 class DriveEstimator:
@@ -117,6 +118,14 @@ class DriveEstimator:
             raise ConfigError(f'follow_field with 1-sigma {follow[0]} rad el: it must be '
                               f'finite, > 0 and <= pi')
         self.follow = tuple(follow)
+
+    def friction_run(self, active: bool) -> None:
+        """The controller's friction run began or ended: the load walk it needs, or the run's."""
+        cfg = self.ekf.cfg
+        if not hasattr(self.ekf, 'set_moving_walk'):
+            raise ConfigError('the friction run needs ekf.model = stator_frame')
+        walk = cfg.load_walk_friction_run if active else 0.0
+        self.ekf.set_moving_walk(walk or cfg.load_walk_moving)
 
     def _field_row(self, i_ab: tuple) -> tuple:
         """The rotor's position as the microstepped current vector tells it (control.microstep)."""
@@ -494,14 +503,18 @@ class DriveController:
                            load: float) -> CommandSample:
         """A sample of the friction run; at its end the hold leaves the friction found out."""
         f = self.friction
+        began = f.samples == 0
         x_ref = f.step(x_p, v_p, load)
+        # the estimator is told when the run begins and ends (its load walk, DriveEstimator)
+        told = {'friction_run': False} if not f.active else (
+            {'friction_run': True} if began else {})
         if not f.active and not f.ok:
             self.trip(f'start-up failed: {f.reason}')
-            return dataclasses.replace(self.disabled(meas.k, x_ref), start_up=True)
+            return dataclasses.replace(self.disabled(meas.k, x_ref), start_up=True, **told)
         if not f.active and self.hold is not None:
             self.hold.friction_current = f.friction / self.model.force_constant
         out = self.core.step(meas.i_ab, theta, v_p, x_p, x_ref, load)
-        return self._command(meas.k, out, theta, x_ref, start_up=True)
+        return self._command(meas.k, out, theta, x_ref, start_up=True, **told)
 
     @staticmethod
     def _command(k: int, out, theta: float, x_ref: float, **extra) -> CommandSample:

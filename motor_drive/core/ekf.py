@@ -82,15 +82,20 @@ class EkfConfig:
         'as R1[4]', ge=0.0, le=1e6, doc='beyond the thesis: the load\'s R1 while the motor '
         'moves (0 = R1[4] always); a payload put on during a move needs a fast walk, a held '
         'axis a slow one'))
+    load_walk_friction_run: float = dataclasses.field(default=0.0, metadata=spec(
+        'as R1[4]', ge=0.0, le=1e6, doc='beyond the thesis: load_walk_moving while the '
+        'start-up\'s friction run goes (0 = load_walk_moving then too): at its reversals '
+        'the dry friction steps by twice its value, which a slow walk follows too late'))
     load_walk_speed: float = dataclasses.field(default=0.05, metadata=spec(
         'm/s or rad/s', gt=0.0, le=1e4, doc='the walk is load_walk_moving from this estimated '
         'speed on, falling linearly to R1[4] at rest'))
 
     def __post_init__(self) -> None:
         check_fields(self)
-        if self.model == 'dq_decoupled' and (self.estimate_resistance or self.load_walk_moving):
-            raise ConfigError('ekf.estimate_resistance and ekf.load_walk_moving need '
-                              'ekf.model = stator_frame')
+        if self.model == 'dq_decoupled' and (self.estimate_resistance or self.load_walk_moving
+                                             or self.load_walk_friction_run):
+            raise ConfigError('ekf.estimate_resistance, ekf.load_walk_moving and '
+                              'ekf.load_walk_friction_run need ekf.model = stator_frame')
         if self.estimate_resistance and self.discretisation != 'euler':
             raise ConfigError('ekf.estimate_resistance = true needs ekf.discretisation = '
                               f'euler, not {self.discretisation!r}')
@@ -229,7 +234,7 @@ class _EkfBase:
         self.T_s = T_s
         self.zoh = cfg.discretisation == 'zoh'
         self.q_diag = process_noise(cfg, T_s)
-        self.q_load_moving = self.q_diag[4] * cfg.load_walk_moving / cfg.R1[4]
+        self.set_moving_walk(cfg.load_walk_moving)
         self.nis = 0.0
         self.innovation = (0.0, 0.0)
 
@@ -238,10 +243,14 @@ class _EkfBase:
         """Estimated electrical angle (rad), wrapped."""
         return wrap_angle(self.mp.p * self.x_list()[3])
 
+    def set_moving_walk(self, walk: float) -> None:
+        """Set the load's R1 while moving (as load_walk_moving; 0: Persson's R1[4] always)."""
+        self.q_load_moving = self.q_diag[4] * walk / self.cfg.R1[4]
+
     def load_walk(self, v: float) -> float:
         """Q of the load for the estimated speed v: Persson (6.21)'s walk, scheduled."""
         q = self.q_diag[4]
-        if self.cfg.load_walk_moving == 0.0:
+        if self.q_load_moving == 0.0:
             return q
         return q + (self.q_load_moving - q) * min(1.0, abs(v) / self.cfg.load_walk_speed)
 

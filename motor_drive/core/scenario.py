@@ -396,6 +396,8 @@ def run_in_process(cfg: DriveConfig, progress=None) -> Trace:
             estimator.hold(cmd.hold)
         if cmd.follow is not None:
             estimator.follow_field(cmd.follow)
+        if cmd.friction_run is not None:
+            estimator.friction_run(cmd.friction_run)
         plant.apply(cmd.u_ab, cmd.enabled)
         if cmd.start_up:
             trace.start_up_samples += 1

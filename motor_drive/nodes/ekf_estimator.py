@@ -23,6 +23,7 @@ from motor_drive_msgs.srv import (Detect, FollowField, HoldPosition, ResetEstima
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.drive import STATUS_LOST, STATUS_TRACKING
@@ -89,6 +90,7 @@ class EkfEstimatorNode(Node):
         self.create_service(ShiftEstimate, '~/shift', self.on_shift)
         self.create_service(HoldPosition, '~/hold', self.on_hold)
         self.create_service(FollowField, '~/follow_field', self.on_follow_field)
+        self.create_service(SetBool, '~/friction_run', self.on_friction_run)
         self.detect = self.create_client(Detect, 'standstill_detector/detect')
         if self.redetect is not None:
             self.create_timer(0.25, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -138,6 +140,17 @@ class EkfEstimatorNode(Node):
             self.diag.set(ERROR, f'follow_field refused: {exc}')
             return response
         response.success, response.message = True, 'following' if request.active else 'ended'
+        return response
+
+    def on_friction_run(self, request, response):
+        """The controller's start-up friction run began or ended, before the next sample."""
+        try:
+            self.estimator.friction_run(request.data)
+        except ConfigError as exc:
+            response.success, response.message = False, str(exc)
+            self.diag.set(ERROR, f'friction_run refused: {exc}')
+            return response
+        response.success, response.message = True, 'began' if request.data else 'ended'
         return response
 
     def on_standstill(self, msg: StandstillResult) -> None:

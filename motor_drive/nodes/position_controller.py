@@ -20,7 +20,7 @@ from motor_drive_msgs.srv import FollowField, HoldPosition, ShiftEstimate
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 from motor_drive.core.config import check_fields, spec
 from motor_drive.core.control.field_hold import FieldHoldConfig
@@ -94,6 +94,7 @@ class PositionControllerNode(Node):
         self.shift_client = self.create_client(ShiftEstimate, 'ekf_estimator/shift')
         self.hold_client = self.create_client(HoldPosition, 'ekf_estimator/hold')
         self.follow_client = self.create_client(FollowField, 'ekf_estimator/follow_field')
+        self.friction_client = self.create_client(SetBool, 'ekf_estimator/friction_run')
         self.create_timer(0.05, self.watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.diag.set(OK, f'ready ({cfg.controller.feedback} feedback, '
@@ -213,6 +214,11 @@ class PositionControllerNode(Node):
             self.tell_estimator(cmd, meas.t, self.follow_client, req, 'microstepping',
                                 'microstepping below the sensorless range' if cmd.follow
                                 else 'microstepping ended: on the estimate again')
+        elif cmd.friction_run is not None:
+            self.tell_estimator(cmd, meas.t, self.friction_client,
+                                SetBool.Request(data=cmd.friction_run), 'friction run',
+                                'friction run began' if cmd.friction_run
+                                else 'friction run ended')
         else:
             self.publish(cmd, meas.t)
 

@@ -104,3 +104,25 @@ def test_with_the_friction_found_the_hold_pushes_only_the_load(identify):
     assert (abs(tr['x_true'][-1] - 0.05) <= 0.3e-3) == identify
     if identify:
         assert tr.friction == pytest.approx(10.0, abs=1.0)
+
+
+@pytest.mark.parametrize('walk', [0.0, 100.0])
+def test_on_the_real_motor_the_run_needs_a_load_walk_that_follows_its_reversals(walk):
+    """
+    The same step on the real motor. At each reversal of the run the dry friction steps by
+    20 N; Persson's walk follows it too late, the estimate loses the glider and the
+    start-up is refused (the control, walk 0). With the profile's fast walk during the run
+    only (ekf.load_walk_friction_run) it finds the plant's 10 N within 1 N, and the held
+    glider ends within the issue's 0.3 mm, on Persson's walk again.
+    """
+    cfg = load_scenario(resolve_scenario('l_hold_load'), {
+        'run': {'duration': 0.8}, 'load': {'spring_k': 0.0, 'coulomb': 10.0},
+        'startup': {'friction_identification': 0.02},
+        'ekf': {'load_walk_friction_run': walk}}, profile='real_motor')
+    tr = run_in_process(cfg)
+    if not walk:
+        assert tr.friction is None and not tr['enabled'][-1]
+        return
+    assert tr.friction == pytest.approx(10.0, abs=1.0)
+    assert not np.any(tr['status'] == 2)
+    assert abs(tr['x_true'][-1] - 0.05) <= 0.3e-3

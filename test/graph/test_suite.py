@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from motor_drive.core.scenario import load_scenario, run_in_process
+from motor_drive.core.scenario import load_scenario, merge, run_in_process
 from motor_drive.tools.bag import read_trace
 from motor_drive.tools.scenarios import resolve_scenario
 from motor_drive.tools.suite import run_suite
@@ -174,6 +174,35 @@ def test_the_field_hold_and_the_bridge_fit_run_through_the_same_nodes(tmp_path, 
     held = local['i_dq_ref'][:, 0] == hold.dither_current        # the stiffer dithered well
     assert held.any() and not held[-1]          # the hold began and ended
     assert np.ptp(local['i_dq_ref'][held, 1]) > 1.0      # and dithered (2.5 x 3 N: +-0.64 A)
+    assert graph.start_up_samples == local.start_up_samples
+    for name in ('x_hat', 'R_hat', 'x_true', 'u_ab'):
+        np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
+                                   err_msg=name)
+
+
+@pytest.mark.long         # 35 s here, more when busy: 13400 samples through the graph
+def test_the_friction_run_tells_the_estimator_its_load_walk_through_the_nodes(tmp_path,
+                                                                             domain_id):
+    """
+    The start-up's friction run on the real motor (shortened: 10 mm out and back at 0.1
+    and 0.05 m/s), with the profile's fast load walk while it runs: the controller tells
+    the estimator by ~/friction_run when it begins and ends, before the sample is answered.
+    The in-process trajectory to 1e-12; without the walk it is another one (the control).
+    """
+    over = {'run': {'duration': 0.05}, 'load': {'spring_k': 0.0, 'coulomb': 10.0},
+            'startup': {'bridge_identification_turn_time': 0.2,
+                        'friction_identification': 0.01}}
+    cfg = load_scenario(resolve_scenario('l_hold_load'), over, 'real_motor')
+    assert cfg.ekf.load_walk_friction_run > 0
+    summary = run_suite(cfg, tmp_path, domain_id=domain_id, progress=False, make_plot=False)
+    assert summary['completed'], summary['stop_reason']
+    graph = read_trace(tmp_path / 'bag')
+    local = run_in_process(cfg)
+    assert local.friction is not None
+    slow = run_in_process(load_scenario(resolve_scenario('l_hold_load'),
+                                        merge(over, {'ekf': {'load_walk_friction_run': 0.0}}),
+                                        'real_motor'))
+    assert np.max(np.abs(slow['x_hat'] - local['x_hat'])) > 1e-6
     assert graph.start_up_samples == local.start_up_samples
     for name in ('x_hat', 'R_hat', 'x_true', 'u_ab'):
         np.testing.assert_allclose(graph[name], local[name], rtol=0, atol=1e-12,
