@@ -121,9 +121,9 @@ class DriveEstimator:
 
     def friction_run(self, active: bool) -> None:
         """The controller's friction run began or ended: the load walk it needs, or the run's."""
-        cfg = self.ekf.cfg
         if not hasattr(self.ekf, 'set_moving_walk'):
-            raise ConfigError('the friction run needs ekf.model = stator_frame')
+            return            # Zhou's dq filter walks no load (EkfConfig refuses one for it)
+        cfg = self.ekf.cfg
         walk = cfg.load_walk_friction_run if active else 0.0
         self.ekf.set_moving_walk(walk or cfg.load_walk_moving)
 
@@ -506,8 +506,11 @@ class DriveController:
         began = f.samples == 0
         x_ref = f.step(x_p, v_p, load)
         # the estimator is told when the run begins and ends (its load walk, DriveEstimator)
-        told = {'friction_run': False} if not f.active else (
-            {'friction_run': True} if began else {})
+        told = {}
+        if not f.active:
+            told = {'friction_run': False}
+        elif began:
+            told = {'friction_run': True}
         if not f.active and not f.ok:
             self.trip(f'start-up failed: {f.reason}')
             return dataclasses.replace(self.disabled(meas.k, x_ref), start_up=True, **told)
