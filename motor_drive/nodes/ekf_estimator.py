@@ -106,52 +106,43 @@ class EkfEstimatorNode(Node):
         response.success, response.message = True, 'reset'
         return response
 
-    def on_shift(self, request, response):
-        """Homing correction from the controller, before the next sample (core.homing)."""
+    def answer(self, response, what: str, apply, done: str):
+        """Apply a controller's call before the next sample; a refusal names it (ERROR)."""
         try:
-            self.estimator.shift(request.shift)
+            apply()
         except ConfigError as exc:
             response.success, response.message = False, str(exc)
-            self.diag.set(ERROR, f'shift refused: {exc}')
+            self.diag.set(ERROR, f'{what} refused: {exc}')
             return response
-        self.diag.set(self.diag.level, f'homed: position estimate shifted by '
-                      f'{1e3 * request.shift:.2f} mm')
-        response.success, response.message = True, 'shifted'
+        response.success, response.message = True, done
+        return response
+
+    def on_shift(self, request, response):
+        """Homing correction from the controller, before the next sample (core.homing)."""
+        response = self.answer(response, 'shift', lambda: self.estimator.shift(request.shift),
+                               'shifted')
+        if response.success:
+            self.diag.set(self.diag.level, f'homed: position estimate shifted by '
+                          f'{1e3 * request.shift:.2f} mm')
         return response
 
     def on_hold(self, request, response):
         """The controller's field hold began or ended, before the next sample."""
         held = (request.position, request.position_std) if request.active else ()
-        try:
-            self.estimator.hold(held)
-        except ConfigError as exc:
-            response.success, response.message = False, str(exc)
-            self.diag.set(ERROR, f'hold refused: {exc}')
-            return response
-        response.success, response.message = True, 'held' if held else 'released'
-        return response
+        return self.answer(response, 'hold', lambda: self.estimator.hold(held),
+                           'held' if held else 'released')
 
     def on_follow_field(self, request, response):
         """The controller's microstepping began or ended, before the next sample."""
-        try:
-            self.estimator.follow_field((request.angle_std,) if request.active else ())
-        except ConfigError as exc:
-            response.success, response.message = False, str(exc)
-            self.diag.set(ERROR, f'follow_field refused: {exc}')
-            return response
-        response.success, response.message = True, 'following' if request.active else 'ended'
-        return response
+        follow = (request.angle_std,) if request.active else ()
+        return self.answer(response, 'follow_field', lambda: self.estimator.follow_field(follow),
+                           'following' if follow else 'ended')
 
     def on_friction_run(self, request, response):
         """The controller's start-up friction run began or ended, before the next sample."""
-        try:
-            self.estimator.friction_run(request.data)
-        except ConfigError as exc:
-            response.success, response.message = False, str(exc)
-            self.diag.set(ERROR, f'friction_run refused: {exc}')
-            return response
-        response.success, response.message = True, 'began' if request.data else 'ended'
-        return response
+        return self.answer(response, 'friction_run',
+                           lambda: self.estimator.friction_run(request.data),
+                           'began' if request.data else 'ended')
 
     def on_standstill(self, msg: StandstillResult) -> None:
         """Initialise from a detection before the first sample; later only via ~/reset."""
