@@ -263,9 +263,10 @@ def test_killed_node_stops_the_run_and_keeps_the_bag(domain_id, tmp_path):
     suite = _start_long_suite(out, domain_id)
     pgrep = subprocess.run(['pgrep', '-f', f'motor_drive.nodes.ekf_estimator.*{out}'],
                            capture_output=True, text=True)
+    estimator = int(pgrep.stdout.split()[0])
     os.kill(suite.pid, signal.SIGSTOP)       # the recorder falls behind, as a starved one does
     time.sleep(5.0)
-    os.kill(int(pgrep.stdout.split()[0]), signal.SIGKILL)
+    os.kill(estimator, signal.SIGKILL)
     os.kill(suite.pid, signal.SIGCONT)
     text = _finish(suite)
     assert suite.returncode == 1
