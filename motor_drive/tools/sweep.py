@@ -548,6 +548,18 @@ def holding_run(cfg) -> dict:
             'output_off': not tr['enabled'][-1]}     # a lost lock, or a refused start-up
 
 
+def holding_loads(words) -> dict:
+    """The rows of HOLDING_LOADS whose label holds one of ``words`` (all rows for none)."""
+    if not words:
+        return HOLDING_LOADS
+    loads = {k: v for k, v in HOLDING_LOADS.items()
+             if any(w.lower() in k.lower() for w in words)}
+    if not loads:
+        raise ConfigError(f'--loads {" ".join(words)}: no row of the holding sweep matches; '
+                          f'its rows: {", ".join(HOLDING_LOADS)}')
+    return loads
+
+
 def sweep_holding(args) -> dict:
     """
     Each load with the scenario's noise seed and ``--seeds`` - 1 more (seed + 1, ...): a
@@ -558,8 +570,9 @@ def sweep_holding(args) -> dict:
     if args.seeds < 1:
         raise ConfigError(f'--seeds {args.seeds}: at least 1')
     extra = parse_overrides(args.set)
+    loads = holding_loads(args.loads)
     rows = []
-    for label, row in HOLDING_LOADS.items():
+    for label, row in loads.items():
         load = {k: v for k, v in row.items() if k != 'identify'}
         over = {'load': {'spring_k': 0.0, **load}}
         if load.get('stiction'):
@@ -574,7 +587,7 @@ def sweep_holding(args) -> dict:
             rows.append({'load': label, 'seed': seed,
                          **holding_run(dataclasses.replace(cfg, run=run))})
     print(file=sys.stderr)
-    for label in HOLDING_LOADS:
+    for label in loads:
         runs = [r for r in rows if r['load'] == label]
         final = [r['final_error_mm'] for r in runs]
         lost = sum(r['lock_lost'] for r in runs)
@@ -768,6 +781,8 @@ def main(argv=None) -> int:
                          'ekf.load_walk_moving=100')
     ho = sub.add_parser('holding', help='the held step against loads up to the force limit')
     ho.add_argument('--seeds', type=int, default=1, help='noise seeds per load (default 1)')
+    ho.add_argument('--loads', nargs='+', metavar='WORD',
+                    help='only the rows whose label holds one of these words (e.g. payload)')
     ho.add_argument('--set', action='append', metavar='SECTION.KEY=VALUE',
                     help='override a config value of every run, e.g. --set "ekf.R1=[...]"')
     ef = sub.add_parser('efficiency', help='H6: efficiency against the commutation angle')
