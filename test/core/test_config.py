@@ -111,3 +111,12 @@ def test_the_start_up_sweep_seed_sets_positions_and_noise():
     assert len({s for _x, s in a}) == 50                            # a noise seed per run
     assert not {s for _x, s in a} & {s for _x, s in b}              # --seed changes them
     assert all(0.0 <= x <= 0.2 for x, _s in a + b)
+
+
+def test_the_holding_sweep_runs_the_rows_asked_for_and_names_them_when_none_match():
+    from motor_drive.tools.sweep import holding_loads
+    assert set(holding_loads(['payload'])) == {
+        'payload +20 N', 'payload +40 N', 'payload -20 N', 'payload -40 N'}
+    assert 'no load' in holding_loads(None)
+    with pytest.raises(ConfigError, match=r'--loads glue: .*its rows: no load, spring'):
+        holding_loads(['glue'])
