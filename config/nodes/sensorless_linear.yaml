@@ -125,6 +125,7 @@
         settle_time: 0.02
         window: 0.0001
         speed: 0.005
+        move_speed: 0.01
         current: 1.5
         position_std: 2.0e-05
         friction: 0.0

@@ -429,8 +429,8 @@ class DriveController:
               load: float) -> CommandSample:
         """The LQ loop, or at rest the field hold's frozen vector (control.field_hold)."""
         h = self.hold
-        change = h.step(x_ref, x_p, v_p, theta, self.core.force_reference(v_p, x_p, x_ref,
-                                                                          load))
+        change = h.step(x_ref, x_p, v_p, theta,
+                        self.core.force_reference(v_p, x_p, x_ref, load), load)
         extra = {}
         if change == 'enter':
             extra['hold'] = (h.position, self.cfg.field_hold.position_std)

@@ -84,16 +84,53 @@ def test_the_hold_keeps_the_glider_where_the_estimate_would_creep(hold):
     assert (error <= 0.3e-3) == hold
 
 
-def test_the_held_force_leaves_out_the_friction_against_the_last_motion():
-    """The state machine: the frozen force current is the loop's less friction / (3/2 K_m)."""
-    T_s, k_f = 1e-4, 11.73
-    for v in (0.2, -0.2):
-        hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s, friction=5.865),
-                         T_s, k_f)
-        hold.step(0.05, 0.04, v, 0.3, 1.2)                  # moving: the friction opposes v
-        while hold.step(0.05, 0.05, 1e-3, 0.3, 1.2) != 'enter':
-            pass
-        assert hold.i_q_ref == pytest.approx(1.2 - math.copysign(0.5, v), abs=1e-12)
+def held_force_current(speeds, load_at_rest: float = 10.0) -> float:
+    """
+    The hold's frozen force current (A) after an approach at these estimated speeds (m/s),
+    the load estimate 10 N while they run and ``load_at_rest`` once the glider stops.
+    """
+    T_s = 1e-4
+    hold = FieldHold(FieldHoldConfig(enabled=True, settle_time=10 * T_s, friction=5.865),
+                     T_s, 11.73)
+    for v in speeds:
+        hold.step(0.05, 0.04, v, 0.3, 1.2, 10.0)
+    while hold.step(0.05, 0.05, 1e-3, 0.3, 1.2, load_at_rest) != 'enter':
+        pass
+    return hold.i_q_ref
+
+
+@pytest.mark.parametrize('sense', [1.0, -1.0])
+def test_the_held_force_leaves_out_the_friction_against_the_last_move(sense):
+    """
+    The frozen force current is the loop's less friction / (3/2 K_m) = 0.5 A, against the
+    last move: the approach, not a speed sample of the estimate's noise at rest beyond the
+    hold's 5 mm/s (the real motor's +-5 mm/s), but a return after an overshoot, which
+    the friction then opposes.
+    """
+    assert held_force_current([sense * 0.2, -sense * 6e-3]) == pytest.approx(
+        1.2 - sense * 0.5, abs=1e-12)
+    assert held_force_current([sense * 0.2, -sense * 0.02]) == pytest.approx(
+        1.2 + sense * 0.5, abs=1e-12)
+
+
+@pytest.mark.parametrize('sense', [1.0, -1.0])
+def test_the_held_force_leaves_out_only_the_friction_the_load_estimate_still_carries(sense):
+    """
+    While the glider slides, the load estimate carries the friction against the motion;
+    what it gives back once the glider stops is no longer in the loop's force. Given back
+    60 % of the 5.865 N, 40 % of the 0.5 A is left out; all of it, nothing. Given back
+    more, the glider creeps back and the estimate carries the friction the other way (8 N:
+    2.135 N = 0.182 A put back), up to all of it; an estimate that grew since carries all
+    of it, and no more is left out.
+    """
+    def held(given_back: float) -> float:
+        return held_force_current([sense * 0.2], 10.0 - sense * given_back)
+
+    assert held(0.6 * 5.865) == pytest.approx(1.2 - sense * 0.2, abs=1e-12)
+    assert held(5.865) == pytest.approx(1.2, abs=1e-12)
+    assert held(8.0) == pytest.approx(1.2 + sense * 2.135 / 11.73, abs=1e-12)
+    assert held(20.0) == pytest.approx(1.2 + sense * 0.5, abs=1e-12)
+    assert held(-3.0) == pytest.approx(1.2 - sense * 0.5, abs=1e-12)
 
 
 def test_the_dither_fades_out_and_stays_within_the_current_limit():

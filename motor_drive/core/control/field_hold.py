@@ -16,7 +16,10 @@ The held force is the loop's, load feed-forward included. The EKF has no dry fri
 friction against the motion, and the feed-forward pushes it: friction compensation. At rest
 dry friction only resists; pushing it on would keep the glider sliding (a push equal to the
 sliding friction leaves the speed as it is). So a known ``friction`` is taken out of the
-frozen force, in the direction of the last motion.
+frozen force, against the last move (the last estimated speed beyond ``move_speed``), as
+much of it as the load estimate still carries: once the glider stops, stuck or short of the
+hold's window, the estimate relaxes towards the force the loop pushes, and what it has given
+back since the last move is no longer in the frozen force (``_friction_left``).
 
 Friction that sticks holds the glider wherever the approach left it, anywhere the well's pull
 stays below the breakaway force: up to friction / stiffness from the well's centre, 2.9 mm at
@@ -47,6 +50,10 @@ class FieldHoldConfig:
         'm', gt=0.0, le=1.0, doc='settled: |r - x_hat| below this ...'))
     speed: float = dataclasses.field(default=5e-3, metadata=spec(
         'm/s', gt=0.0, le=10.0, doc='... and |v_hat| below this'))
+    move_speed: float = dataclasses.field(default=0.01, metadata=spec(
+        'm/s', gt=0.0, le=10.0,
+        doc='a move, whose friction the hold leaves out: |v_hat| above this, beyond the '
+            'estimate\'s noise at rest (+-5 mm/s on the real motor)'))
     current: float = dataclasses.field(default=1.5, metadata=spec(
         'A', gt=0.0, le=100.0, source='Persson (6.46)',
         doc='d-axis locking current added to the held force current'))
@@ -85,8 +92,10 @@ class FieldHold:
         self.cfg = cfg
         self.i_max = i_max          # A: the dither stays within the loop's force current
         self.n_settle = max(1, round(cfg.settle_time / T_s))
+        self.force_constant = force_constant
         self.friction_current = cfg.friction / force_constant
-        self.direction = 0.0        # sign of the last estimated motion faster than cfg.speed
+        self.direction = 0.0        # sign of the last estimated speed beyond cfg.move_speed
+        self.load_moving = math.nan     # the load estimate then
         self.T_s = T_s
         self.reset()
 
@@ -99,8 +108,12 @@ class FieldHold:
         self.n_held = 0             # samples since the hold began
         self.dithering = False
 
-    def step(self, x_ref: float, x_p: float, v_p: float, theta: float, i_q: float) -> str:
-        """Update with sample k's reference, estimate and the loop's force current i_q (A)."""
+    def step(self, x_ref: float, x_p: float, v_p: float, theta: float, i_q: float,
+             load: float = 0.0) -> str:
+        """
+        Update with sample k's reference, estimate, the loop's force current i_q (A) and the
+        load estimate (N or N m).
+        """
         if self.active:
             if x_ref == self.x_ref:
                 self._dither()
@@ -109,8 +122,9 @@ class FieldHold:
             self.x_ref = x_ref
             return 'leave'
         c = self.cfg
-        if abs(v_p) >= c.speed:
+        if abs(v_p) >= c.move_speed:
             self.direction = math.copysign(1.0, v_p)
+            self.load_moving = load
         settled = x_ref == self.x_ref and abs(x_ref - x_p) < c.window and abs(v_p) < c.speed
         self.count = self.count + 1 if settled else 0
         self.x_ref = x_ref
@@ -119,10 +133,29 @@ class FieldHold:
         # the force current that balances the load where the glider is now, plus the lock
         self.active = True
         self.position, self.theta = x_p, theta
-        self.i_q_ref = self.i_q_held = i_q - self.direction * self.friction_current
+        self.i_q_ref = self.i_q_held = i_q - self.direction * self._friction_left(load)
         self.dithering = bool(c.dither and self.friction_current)
         self.i_d_ref = max(c.current, c.dither_current) if self.dithering else c.current
         return 'enter'
+
+    def _friction_left(self, load: float) -> float:
+        """
+        The friction current the load estimate still carries against the last move: all of
+        it less what the estimate has given back since, down to all of it the other way
+        (-friction to friction). On the real motor, with the load walk scheduled by the
+        speed, the glider overshot the table's target by 0.3 mm and stuck; before the hold
+        began the estimate fell by 4.0-4.2 N, about the 3.6-4.4 N of friction the start-up's
+        run had found, and taking all of that out of the frozen force left the glider
+        0.73-0.78 mm short (seeds 3 and 4 of the holding sweep; 0.17-0.19 mm with what is
+        left). On the tanh law the glider can creep back slower than ``move_speed``: on the
+        exact model (seed 2, the table) the estimate fell by 6.1 N, the friction's 3 N
+        released and turned, and the hold left 0.39 mm short with none of it put back.
+        """
+        if not math.isfinite(self.load_moving):
+            return self.friction_current
+        given_back = self.direction * (self.load_moving - load) / self.force_constant
+        f = self.friction_current
+        return min(max(f - given_back, -f), f)
 
     def _dither(self) -> None:
         """The held force current, dithered by a sine that fades out (friction known only)."""
