@@ -142,14 +142,15 @@ class FieldHold:
         """
         The friction current the load estimate still carries against the last move: all of
         it less what the estimate has given back since, down to all of it the other way
-        (-friction to friction). On the real motor, with the load walk scheduled by the
-        speed, the glider overshot the table's target by 0.3 mm and stuck; before the hold
-        began the estimate fell by 4.0-4.2 N, about the 3.6-4.4 N of friction the start-up's
-        run had found, and taking all of that out of the frozen force left the glider
-        0.73-0.78 mm short (seeds 3 and 4 of the holding sweep; 0.17-0.19 mm with what is
-        left). On the tanh law the glider can creep back slower than ``move_speed``: on the
-        exact model (seed 2, the table) the estimate fell by 6.1 N, the friction's 3 N
-        released and turned, and the hold left 0.39 mm short with none of it put back.
+        (-friction to friction). On the real motor (the load walk scheduled by the speed,
+        the 3.5 A well, the friction found by the start-up's run) the glider overshot the
+        table's target by 0.3 mm and stuck; before the hold began the estimate fell by
+        4.0-4.2 N, about the 3.6-4.4 N of friction the run had found, and taking all of that
+        out of the frozen force left the glider 0.73-0.78 mm short (seeds 3 and 4 of the
+        holding sweep; 0.10 and 0.17 mm with what is left, README "Holding"). On the tanh
+        law the glider can creep back slower than ``move_speed``: on the exact model (seed
+        2, the table) the estimate fell by 6.1 N, the friction's 3 N released and turned,
+        and the hold left 0.39 mm short with none of it put back.
         """
         if not math.isfinite(self.load_moving):
             return self.friction_current
