@@ -41,9 +41,9 @@ class Swallow(Node):
         self.create_timer(0.05, self.block)
 
     def block(self):
-        print('blocking', flush=True)
         while True:
-            try:
+            try:        # the print inside: a SIGINT right after it must not end the callback
+                print('blocking', flush=True)
                 time.sleep(3600)
             except KeyboardInterrupt:
                 pass
