@@ -433,8 +433,8 @@ def test_a_payload_put_on_during_the_move_needs_a_load_walk_that_moves_with_the_
 @pytest.mark.parametrize('profile', PROFILES)
 def test_one_setting_holds_the_table_with_a_friction_it_is_not_told(profile):
     """
-    The holding sweep's hardest row: the force table 0/25/15/30 N with 3 N of Coulomb
-    friction (tanh law) the drive is not told, held after the 30 -> 50 mm step. The
+    The holding sweep's hardest row, l_hold_any_load: the force table 0/25/15/30 N with 3 N
+    of Coulomb friction (tanh law) the drive is not told, held after the 30 -> 50 mm step. The
     start-up's friction run finds it, the load walk is scheduled by the speed, the hold is
     on a 3.5 A well, and it leaves out the friction the load estimate still carries against
     the last move: the glider ends within the issue's 0.3 mm (Persson's L-E3, with no
@@ -443,13 +443,7 @@ def test_one_setting_holds_the_table_with_a_friction_it_is_not_told(profile):
     with none put back where the estimate carried it the other way, 0.39 mm exact (the
     glider crept back below the move speed).
     """
-    cfg = load_scenario(resolve_scenario('l_hold_load'), {
-        'load': {'spring_k': 0.0, 'coulomb': 3.0, 'table_position': [0.03, 0.04, 0.05, 0.06],
-                 'table_force': [0.0, 25.0, 15.0, 30.0]},
-        'ekf': {'load_walk_moving': 100.0},
-        'startup': {'friction_identification': 0.02},
-        'controller': {'field_hold': {'current': 3.5}}}, profile=profile)
-    tr = run_in_process(cfg)
+    tr = run_in_process(load_scenario(resolve_scenario('l_hold_any_load'), profile=profile))
     assert tr.friction == pytest.approx(3.0, abs=1.5)
     assert tr['enabled'][-1] and not np.any(tr['status'] == 2)
     assert abs(tr['x_true'][-1] - 0.05) <= 0.3e-3
