@@ -19,7 +19,8 @@ sliding friction leaves the speed as it is). So a known ``friction`` is taken ou
 frozen force, against the last move (the last estimated speed beyond ``move_speed``), as
 much of it as the load estimate still carries: once the glider stops, stuck or short of the
 hold's window, the estimate relaxes towards the force the loop pushes, and what it has given
-back since the last move is no longer in the frozen force (``_friction_left``).
+back since the last move is no longer in the frozen force; given back more, the glider creeps
+back and the estimate carries the friction the other way (``_friction_left``).
 
 Friction that sticks holds the glider wherever the approach left it, anywhere the well's pull
 stays below the breakaway force: up to friction / stiffness from the well's centre, 2.9 mm at
