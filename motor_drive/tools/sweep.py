@@ -367,6 +367,9 @@ def lock_case(profile: str, label: str, overrides: dict) -> dict:
                         'late' if t_declared > t90 + LOCK_DEADLINE else 'ok'),
                'poor': 'either'}[kind]
     return {'case': label, 'truth': kind, 'angle_lost_at_s': t90,
+            # beyond 90 deg el, then captured: the issue's two rules ask opposite verdicts
+            'recovered': kind == 'lost' and s['final_position_error_mm'] <= 2.0,
+            'beyond_90_s': len(lost) * float(tr['t'][1] - tr['t'][0]),
             'declared_at_s': t_declared, 'verdict': verdict,
             'final_error_mm': s['final_position_error_mm'],
             'angle_error_max_deg_el': s['angle_error_max_deg_el'],
@@ -394,11 +397,17 @@ def sweep_lock_monitor(args) -> dict:
           f'{kinds["lost"]} lose the angle (> 90 deg el): {count["missed"]} never declared, '
           f'{count["late"]} declared later than {1e3 * LOCK_DEADLINE:.0f} ms '
           f'({kinds["poor"]} neither)')
+    recovered = [r['case'] for r in rows if r['recovered']]
+    if recovered:
+        print(f'{len(recovered)} of the losses end in correct motion all the same, where no '
+              'verdict meets both rules (counted as losses): ' + ', '.join(
+                  f'{r["case"]} ({1e3 * r["beyond_90_s"]:.1f} ms beyond 90 deg el)'
+                  for r in rows if r['recovered']))
     overlap = separation(rows)
     if overlap:
         print(overlap)
     return {'profile': args.profile, 'runs': rows, 'truth': kinds, 'verdicts': count,
-            'separation': overlap,
+            'separation': overlap, 'recovered': recovered,
             'requirement': 'no false alarm in a run that ends in correct motion; every loss '
                            'beyond 90 deg el declared within 20 ms (issue 8)'}
 
