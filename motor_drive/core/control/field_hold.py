@@ -48,18 +48,18 @@ class FieldHoldConfig:
     settle_time: float = dataclasses.field(default=0.02, metadata=spec(
         's', gt=0.0, le=10.0, doc='the reference constant and the approach settled this long'))
     window: float = dataclasses.field(default=1e-4, metadata=spec(
-        'm', gt=0.0, le=1.0, doc='settled: |r - x_hat| below this ...'))
+        'm or rad', gt=0.0, le=1.0, doc='settled: |r - x_hat| below this ...'))
     speed: float = dataclasses.field(default=5e-3, metadata=spec(
-        'm/s', gt=0.0, le=10.0, doc='... and |v_hat| below this'))
+        'm/s or rad/s', gt=0.0, le=10.0, doc='... and |v_hat| below this'))
     move_speed: float = dataclasses.field(default=0.01, metadata=spec(
-        'm/s', gt=0.0, le=10.0,
+        'm/s or rad/s', gt=0.0, le=10.0,
         doc='a move, whose friction the hold leaves out: |v_hat| above this, beyond the '
             'estimate\'s noise at rest (+-5 mm/s on the real motor)'))
     current: float = dataclasses.field(default=1.5, metadata=spec(
         'A', gt=0.0, le=100.0, source='Persson (6.46)',
         doc='d-axis locking current added to the held force current'))
     position_std: float = dataclasses.field(default=2e-5, metadata=spec(
-        'm', gt=0.0, le=1.0, doc='how well the estimator is told the held position'))
+        'm or rad', gt=0.0, le=1.0, doc='how well the estimator is told the held position'))
     friction: float = dataclasses.field(default=0.0, metadata=spec(
         'N or N m', ge=0.0, le=1e4,
         doc='the axis\'s dry friction, left out of the held force (it only resists at rest)'))
