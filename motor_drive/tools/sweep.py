@@ -406,6 +406,9 @@ def sweep_lock_monitor(args) -> dict:
     overlap = separation(rows)
     if overlap:
         print(overlap)
+    suffix = '' if args.profile == 'exact' else f'.{args.profile}'
+    bound = load_scenario(resolve_scenario('l_e2'), extra, args.profile).monitor.innovation_max
+    _plot_lock_monitor(rows, args.profile, bound, args.out / f'lock-monitor{suffix}.png')
     return {'profile': args.profile, 'runs': rows, 'truth': kinds, 'verdicts': count,
             'separation': overlap, 'recovered': recovered,
             'requirement': 'no false alarm in a run that ends in correct motion; every loss '
@@ -428,6 +431,44 @@ def separation(rows) -> str:
     return (f'innovation (20 ms rms): up to {high["innovation_rms_max_A"]:.2f} A in a run that '
             f'ends in correct motion ({high["case"]}), {low["innovation_rms_after_loss_A"]:.2f} '
             f'A at most in the 20 ms after a loss ({low["case"]}): {verdict}')
+
+
+def _plot_lock_monitor(rows, profile: str, bound: float, path: pathlib.Path) -> None:
+    """
+    What a bound on the innovation alone has to separate, case by case: the largest 20 ms
+    rms of a run that ends in correct motion, and within 20 ms of a loss; the wrong verdicts
+    marked, the monitor's bound (below its speed weighing) drawn.
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    runs = sorted((r for r in rows if r['truth'] in ('correct', 'lost')), key=lambda r: (
+        r['innovation_rms_max_A'] if r['truth'] == 'correct' else
+        r['innovation_rms_after_loss_A']))
+    fig, ax = plt.subplots(figsize=(7, 0.16 * len(runs) + 1.5))
+    for y, r in enumerate(runs):
+        correct = r['truth'] == 'correct'
+        x = r['innovation_rms_max_A'] if correct else r['innovation_rms_after_loss_A']
+        ax.plot(x, y, 'o' if r['verdict'] == 'ok' else 'X', ms=6 if r['verdict'] == 'ok' else 9,
+                color='tab:blue' if correct else 'tab:red')
+        ax.text(x * 1.08, y, f'{r["case"]}' + ('' if r['verdict'] == 'ok' else
+                                                f'  ({r["verdict"]})'), va='center', fontsize=6)
+    ax.plot([], [], 'o', color='tab:blue', label='ends in correct motion: its largest')
+    ax.plot([], [], 'o', color='tab:red', label='loses the angle: largest in the 20 ms after')
+    ax.plot([], [], 'X', color='grey', label='the monitor\'s verdict wrong')
+    ax.axvline(bound, color='k', ls='--', lw=0.8, label=f'innovation_max {bound:g} A')
+    ax.set_xscale('log')
+    ax.set_yticks([])
+    ax.set_xlabel('innovation, 20 ms rms (A)')
+    ax.set_title(f'lock monitor, {profile}: what a bound on the innovation alone must separate',
+                 fontsize=9)
+    ax.legend(fontsize=7, loc='lower right')
+    ax.grid(True, axis='x', alpha=0.3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f'plot {path}')
 
 
 # Persson Table 7.3 (p. 175): stability interval in % (R, J: the motor's; others: the model's)
