@@ -118,7 +118,9 @@ def can_chain(out: pathlib.Path, scenario: str, domain_id: int, bridge_args=(),
             open(out / 'can_bridge.log', 'w') as bridge_log:
         ptys = pathlib.Path(ptys)
         try:
-            procs.append(start_process(['socat', f'pty,raw,echo=0,link={ptys}/drive',
+            # -t 5: the bus outlives one end's close by 5 s, so the other end never reads
+            # a vanished pty while it shuts down
+            procs.append(start_process(['socat', '-t', '5', f'pty,raw,echo=0,link={ptys}/drive',
                                         f'pty,raw,echo=0,link={ptys}/host']))
             _wait_path(ptys / 'host', procs[0], 'socat')
             _wait_path(ptys / 'drive', procs[0], 'socat')
@@ -133,7 +135,8 @@ def can_chain(out: pathlib.Path, scenario: str, domain_id: int, bridge_args=(),
                 stderr=bridge_log))
             yield procs
         finally:
-            stop(procs[::-1])
+            stop(procs[:0:-1])          # the two ends first, then the bus between them
+            stop(procs[:1])
 
 
 def run_demo(out: pathlib.Path, scenario: str, domain_id: int, distance: float = 1.0,

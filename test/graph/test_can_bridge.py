@@ -70,6 +70,10 @@ def test_a_trapezoid_on_joint_commands_reaches_the_drive_and_tracks_as_direct(tm
     # at rest at the end, within the drive's own hunting (Zhou Table 5.1: tenths of a deg)
     assert via['final_deg'] < 0.1 and s['direct']['final_deg'] < 0.1
     assert (tmp_path / 'bag' / 'metadata.yaml').exists() and (tmp_path / 'can.blf').exists()
+    # both ends stopped before the bus between them: the device shut down, not cut off
+    # (stopped together, socat went first and its read failed in python-can's thread)
+    device_log = (tmp_path / 'can_device.log').read_text()
+    assert 'Traceback' not in device_log and 'stopped after' in device_log, device_log
 
 
 def test_the_lifecycle_gates_the_output_and_bad_commands_are_refused(tmp_path, domain_id):
