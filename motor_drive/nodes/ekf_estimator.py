@@ -102,7 +102,7 @@ class EkfEstimatorNode(Node):
     def on_reset(self, request, response):
         self.estimator.reset(request.position, request.position_std)
         self.fault = ''
-        self.diag.set(OK, f'reset at {request.position * 1e3:.2f} mm')
+        self.diag.set(OK, f'reset at {self.estimator.model.position_text(request.position)}')
         response.success, response.message = True, 'reset'
         return response
 
@@ -153,7 +153,8 @@ class EkfEstimatorNode(Node):
             self.estimator.reset(msg.position, msg.position_std)
             self.initialised = True
             self.fault = ''
-            self.diag.set(OK, f'initialised by {msg.method} at {1e3 * msg.position:.2f} mm')
+            self.diag.set(OK, f'initialised by {msg.method} at '
+                          f'{self.estimator.model.position_text(msg.position)}')
         else:
             self.fault = f'standstill detection failed: {msg.reason}'
             self.diag.set(ERROR, self.fault)
@@ -272,7 +273,8 @@ class EkfEstimatorNode(Node):
         if r is not None and r.status == StandstillResult.STATUS_SUCCEEDED:
             self.estimator.reset(r.position, r.position_std, homing=self.startup.homing)
             self.fault = ''
-            self.diag.set(OK, f're-detected by {r.method} at {1e3 * r.position:.2f} mm')
+            self.diag.set(OK, f're-detected by {r.method} at '
+                          f'{self.estimator.model.position_text(r.position)}')
         else:
             self.diag.set(ERROR, f're-detection failed: {why}')
         msg, self.held = self.held, None

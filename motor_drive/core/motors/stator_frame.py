@@ -42,6 +42,12 @@ class MotorParams:
     force_factor = 1.5      # k_F: force or torque per q-axis ampere is k_F K_m
     inertia_field = 'm'     # the field that holds the inertia
 
+    def position_text(self, position: float) -> str:
+        """A position in words, in the motor's unit: mm, or rad and deg mech."""
+        if self.position_unit == 'rad':
+            return f'{position:.4f} rad ({math.degrees(position):.2f} deg)'
+        return f'{1e3 * position:.2f} mm'
+
     @functools.cached_property
     def p(self) -> float:
         """Electrical angle per unit of position, theta_e = p pos (rad/m or rad/rad)."""
