@@ -12,7 +12,7 @@ from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['write_report', 'format_report', 'startup_summary', 'format_startup']
 
-KEYS = (('final_position_error_mm', 'final position error', 'mm'),
+KEYS = (('final_position_error_mm', 'final position error (worst move)', 'mm'),
         ('max_position_error_moving_mm', 'max position estimation error, moving', 'mm'),
         ('angle_error_rms_deg_el', 'angle estimation error rms', 'deg el'),
         ('angle_error_max_deg_el', 'angle estimation error max', 'deg el'),
