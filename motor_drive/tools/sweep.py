@@ -397,12 +397,12 @@ def sweep_lock_monitor(args) -> dict:
           f'{kinds["lost"]} lose the angle (> 90 deg el): {count["missed"]} never declared, '
           f'{count["late"]} declared later than {1e3 * LOCK_DEADLINE:.0f} ms '
           f'({kinds["poor"]} neither)')
-    recovered = [r['case'] for r in rows if r['recovered']]
+    recovered = [r for r in rows if r['recovered']]
     if recovered:
         print(f'{len(recovered)} of the losses end in correct motion all the same, where no '
               'verdict meets both rules (counted as losses): ' + ', '.join(
                   f'{r["case"]} ({1e3 * r["beyond_90_s"]:.1f} ms beyond 90 deg el)'
-                  for r in rows if r['recovered']))
+                  for r in recovered))
     overlap = separation(rows)
     if overlap:
         print(overlap)
@@ -410,7 +410,7 @@ def sweep_lock_monitor(args) -> dict:
     bound = load_scenario(resolve_scenario('l_e2'), extra, args.profile).monitor.innovation_max
     _plot_lock_monitor(rows, args.profile, bound, args.out / f'lock-monitor{suffix}.png')
     return {'profile': args.profile, 'runs': rows, 'truth': kinds, 'verdicts': count,
-            'separation': overlap, 'recovered': recovered,
+            'separation': overlap, 'recovered': [r['case'] for r in recovered],
             'requirement': 'no false alarm in a run that ends in correct motion; every loss '
                            'beyond 90 deg el declared within 20 ms (issue 8)'}
 
