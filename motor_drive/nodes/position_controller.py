@@ -193,6 +193,10 @@ class PositionControllerNode(Node):
         self.log_friction()
         if cmd.fault and self.diag.level != ERROR:
             self.diag.set(ERROR, f'output disabled: {cmd.fault}')
+        elif not cmd.fault and self.diag.level == ERROR:
+            # every ERROR here is a controller fault; gone without ~/clear_fault, the
+            # estimator was re-initialised by a new standstill detection (startup.redetect)
+            self.diag.set(OK, 'fault gone: the estimator re-initialised, output enabled again')
         elif self.diag.message.startswith('waiting'):
             self.diag.set(OK, f'estimator_state k={k} arrived')
         if cmd.home_shift is not None:

@@ -9,7 +9,7 @@ from motor_drive_msgs.srv import CommandAuthority, Detect, MamMeasure
 from std_msgs.msg import String
 
 from motor_drive.core.scenario import load_scenario, run_in_process
-from motor_drive.tools.bag import read_trace
+from motor_drive.tools.bag import read_diagnostics, read_trace
 from motor_drive.tools.scenarios import resolve_scenario
 from motor_drive.tools.suite import run_suite
 
@@ -54,6 +54,9 @@ def test_redetection_through_the_graph_equals_in_process(tmp_path, domain_id):
     # start-up, then one claim per re-detection attempt, each given back
     handovers = ['standstill_detector', 'position_controller'] * (1 + len(local.redetections))
     assert _owners(tmp_path / 'bag') == ['position_controller'] + handovers
+    # driving again, and its diagnostics say so (they stayed at the lost lock's ERROR once)
+    level, message, _ = read_diagnostics(tmp_path / 'bag')['/position_controller']
+    assert level == 0, message
 
 
 def test_hsm_pulse_start_up_through_the_graph_equals_in_process(tmp_path, domain_id):
