@@ -1,13 +1,13 @@
 """summary.json, the PNG plot and the short printed report of a run."""
 
 import json
-import math
 import pathlib
 
 import numpy as np
 
 from motor_drive.core.metrics import (reversals, sewing_summary, summarise, summarise_speed,
                                       summarise_tracking)
+from motor_drive.core.motors.stator_frame import display_unit
 from motor_drive.core.transforms import wrap_angle
 
 __all__ = ['write_report', 'format_report', 'startup_summary', 'format_startup']
@@ -67,7 +67,7 @@ def format_startup(su: dict) -> str:
     state = 'ok' if su['ok'] else 'REFUSED: ' + su['reason']
     homing = (f'; homing {su["homing_s"]:.3f} s' if su.get('homing_s') else '')
     # the *_m keys hold the motor's unit of position: m, or rad for the rotary HSM
-    scale, unit = (1e3, 'mm') if su.get('unit', 'm') == 'm' else (180.0 / math.pi, 'deg')
+    scale, unit = display_unit(su.get('unit', 'm'))
     return (f'start-up ({su["method"]}): {state}; detected {scale * su["position_m"]:.2f} '
             f'{unit} +- {scale * su["position_std_m"]:.2f} {unit}, theta_e '
             f'{su["theta_e_rad"]:.3f} rad, {su["measurements"]} measurements, '

@@ -22,7 +22,12 @@ import dataclasses
 import functools
 import math
 
-__all__ = ['MotorParams', 'MotorModel', 'StatorFrameMotor', 'derivatives']
+__all__ = ['display_unit', 'MotorParams', 'MotorModel', 'StatorFrameMotor', 'derivatives']
+
+
+def display_unit(position_unit: str) -> tuple:
+    """(scale, label) to show a position of this unit ('m' or 'rad'): mm, or deg mech."""
+    return (1e3, 'mm') if position_unit == 'm' else (180.0 / math.pi, 'deg')
 
 
 class MotorParams:
@@ -43,10 +48,9 @@ class MotorParams:
     inertia_field = 'm'     # the field that holds the inertia
 
     def position_text(self, position: float) -> str:
-        """A position in words, in the motor's unit: mm, or rad and deg mech."""
-        if self.position_unit == 'rad':
-            return f'{position:.4f} rad ({math.degrees(position):.2f} deg)'
-        return f'{1e3 * position:.2f} mm'
+        """A position in words: mm, or deg mech for a rotary motor."""
+        scale, unit = display_unit(self.position_unit)
+        return f'{scale * position:.2f} {unit}'
 
     @functools.cached_property
     def p(self) -> float:
